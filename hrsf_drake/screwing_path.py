@@ -1,0 +1,155 @@
+"""The screwing path: joint-space waypoints from inverse kinematics, and their nominal timing.
+
+The path is the paper's task: from home, above and onto screw 1, 2 and 3 (a dwell on each while the
+screw is tightened), and back home. Each waypoint is found by inverse kinematics on the cell model:
+the tool-centre point on the target with the tool's z axis against the screw frame's z (pointing into
+the surface), the solution closest to the previous waypoint so that the arm moves smoothly.
+
+Between waypoints the joints follow a cubic with zero velocity at both ends (point-to-point motion, as
+a robot controller's PTP move); the duration of each segment is the shortest that keeps every joint
+within the configured fractions of its velocity and acceleration limits.
+
+Drake model code (MultibodyPlant, InverseKinematics, PiecewisePolynomial); no Diagram.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.solvers import Solve
+from pydrake.trajectories import PiecewisePolynomial
+
+from hrsf_drake import cell_model
+from hrsf_drake.robot_data import IIWA7_ACCELERATION_LIMITS
+from hrsf_drake.scenario import PathConfig, RobotConfig
+
+# Inverse kinematics tolerances: TCP position (m) and tool axis angle (rad).
+IK_POSITION_TOLERANCE = 1e-4
+IK_ANGLE_TOLERANCE = 1e-3
+# A cubic with zero end velocities peaks at 1.5 (dq/T) in velocity and 6 (dq/T^2) in acceleration.
+CUBIC_PEAK_VELOCITY = 1.5
+CUBIC_PEAK_ACCELERATION = 6.0
+MIN_SEGMENT_DURATION = 0.2
+
+
+class PathPlanningError(RuntimeError):
+    pass
+
+
+@dataclasses.dataclass(frozen=True)
+class Waypoint:
+    name: str
+    q: np.ndarray  # the iiwa's 7 joint positions (rad)
+    dwell: float = 0.0  # time (s) the robot rests here before moving on
+
+
+@dataclasses.dataclass(frozen=True)
+class ScrewingPath:
+    waypoints: tuple[Waypoint, ...]
+    # Durations (s) of the motion segments, waypoint i to i + 1.
+    segment_durations: tuple[float, ...]
+
+    @property
+    def home(self) -> np.ndarray:
+        return self.waypoints[0].q
+
+    @property
+    def total_dwell(self) -> float:
+        return sum(w.dwell for w in self.waypoints)
+
+    def knots(self) -> tuple[np.ndarray, np.ndarray, list[str]]:
+        """Times (s), positions (7 x N) and names of the knots of the nominal trajectory.
+
+        A dwell adds a second knot at the same position, `dwell` seconds later.
+        """
+        times, samples, names = [0.0], [self.waypoints[0].q], [self.waypoints[0].name]
+        t = 0.0
+        for i, waypoint in enumerate(self.waypoints):
+            if i > 0:
+                t += self.segment_durations[i - 1]
+                times.append(t)
+                samples.append(waypoint.q)
+                names.append(waypoint.name)
+            if waypoint.dwell > 0:
+                t += waypoint.dwell
+                times.append(t)
+                samples.append(waypoint.q)
+                names.append(waypoint.name)
+        return np.array(times), np.column_stack(samples), names
+
+    def nominal_trajectory(self, hold: float = 0.0) -> PiecewisePolynomial:
+        """q(t) through every waypoint at full speed, with the dwells, zero velocity at each knot,
+        then `hold` seconds at home (a PiecewisePolynomial extrapolates its last cubic beyond its
+        end, so a consumer that runs past the end needs the hold)."""
+        times, samples, _ = self.knots()
+        if hold > 0:
+            times = np.append(times, times[-1] + hold)
+            samples = np.column_stack([samples, samples[:, -1]])
+        return PiecewisePolynomial.CubicHermite(times, samples, np.zeros_like(samples))
+
+    @property
+    def nominal_duration(self) -> float:
+        return sum(self.segment_durations) + self.total_dwell
+
+
+def segment_duration(q_from: np.ndarray, q_to: np.ndarray, velocity_limits: np.ndarray,
+                     acceleration_limits: np.ndarray) -> float:
+    """The shortest duration of a zero-end-velocity cubic from q_from to q_to within the limits."""
+    dq = np.abs(np.asarray(q_to) - np.asarray(q_from))
+    t_velocity = CUBIC_PEAK_VELOCITY * dq / velocity_limits
+    t_acceleration = np.sqrt(CUBIC_PEAK_ACCELERATION * dq / acceleration_limits)
+    return float(max(MIN_SEGMENT_DURATION, t_velocity.max(), t_acceleration.max()))
+
+
+def solve_tcp_ik(plant: MultibodyPlant, context, *, p_WT: np.ndarray, z_W: np.ndarray,
+                 q_guess: np.ndarray, name: str) -> np.ndarray:
+    """Joint positions that put the TCP at p_WT with the tool's z axis along z_W, nearest q_guess."""
+    tcp = plant.GetFrameByName(cell_model.TCP_FRAME)
+    ik = InverseKinematics(plant, context, with_joint_limits=True)
+    tol = IK_POSITION_TOLERANCE
+    ik.AddPositionConstraint(tcp, np.zeros(3), plant.world_frame(), p_WT - tol, p_WT + tol)
+    ik.AddAngleBetweenVectorsConstraint(plant.world_frame(), z_W, tcp, np.array([0.0, 0.0, 1.0]),
+                                        0.0, IK_ANGLE_TOLERANCE)
+    prog = ik.get_mutable_prog()
+    prog.AddQuadraticErrorCost(np.eye(len(q_guess)), q_guess, ik.q())
+    prog.SetInitialGuess(ik.q(), q_guess)
+    result = Solve(prog)
+    if not result.is_success():
+        raise PathPlanningError(
+            f"inverse kinematics found no joint positions for waypoint {name!r} (TCP at "
+            f"{np.round(p_WT, 3).tolist()} m): is the target within the iiwa's reach?")
+    return result.GetSolution(ik.q())
+
+
+def plan_screwing_path(path: PathConfig, robot: RobotConfig) -> ScrewingPath:
+    """Waypoints and segment durations of the screwing path, for the cell model."""
+    plant, _ = cell_model.make_control_plant()
+    context = plant.CreateDefaultContext()
+    home = np.asarray(path.home, dtype=float)
+    lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    outside = [i + 1 for i in range(7) if not lower[i] <= home[i] <= upper[i]]
+    if outside:
+        raise PathPlanningError(f"path.home: joints {outside} are outside their position limits")
+    waypoints = [Waypoint("home", home)]
+    q = home
+    for screw in path.screws:
+        if not plant.HasFrameNamed(screw):
+            raise PathPlanningError(f"path.screws: the cell has no frame named {screw!r}")
+        X_WS = plant.GetFrameByName(screw).CalcPoseInWorld(context)
+        n_W = X_WS.rotation().col(2)
+        above = solve_tcp_ik(plant, context, p_WT=X_WS.translation() + path.approach_height * n_W,
+                             z_W=-n_W, q_guess=q, name=f"above_{screw}")
+        on = solve_tcp_ik(plant, context, p_WT=X_WS.translation(), z_W=-n_W, q_guess=above,
+                          name=screw)
+        waypoints += [Waypoint(f"above_{screw}", above), Waypoint(screw, on, dwell=path.dwell),
+                      Waypoint(f"above_{screw}", above)]
+        q = above
+    waypoints.append(Waypoint("home", home))
+    velocity = plant.GetVelocityUpperLimits() * robot.joint_speed_fraction
+    acceleration = np.array(IIWA7_ACCELERATION_LIMITS) * robot.joint_acceleration_fraction
+    durations = tuple(segment_duration(a.q, b.q, velocity, acceleration)
+                      for a, b in zip(waypoints[:-1], waypoints[1:]))
+    return ScrewingPath(tuple(waypoints), durations)
