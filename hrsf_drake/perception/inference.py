@@ -1,0 +1,223 @@
+"""One perception method end to end on one frame: the network on the colour image, the paper's 3D
+extraction on the aligned depth image, the result as a `PerceptionOutput`.
+
+`Detector` runs a loaded network and decodes its 2D result (`Prediction2D`) at the image's
+resolution; `PerceptionMethod.process(color, depth, hull, capture_time)` adds the 3D extraction
+(`extraction`) and the world transform, times both stages with the wall clock, and never raises:
+an exception inside the model or the extraction gives a FAILED output with the reason.
+
+No Drake: the LeafSystem `hrsf_drake.systems.perception.Perception` wraps this.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+import traceback
+
+import cv2
+import numpy as np
+import torch
+
+from hrsf_drake.camera_config import CameraIntrinsics
+from hrsf_drake.perception import extraction, networks
+from hrsf_drake.perception.extraction import ExtractedPoint
+from hrsf_drake.perception.methods import Method
+from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
+from hrsf_drake.perception.weights import LoadedModel, load_model
+
+# Default decision thresholds (stored in each model's metadata, which wins).
+BOX_THRESHOLD = 0.3
+MASK_THRESHOLD = 0.5
+KEYPOINT_THRESHOLD = 0.3
+# Parts: a region needs this many pixels in the image to count as detected.
+MIN_PART_PIXELS = 3
+
+
+@dataclasses.dataclass
+class Prediction2D:
+    boxes: np.ndarray | None = None  # N x 4 (x0, y0, x1, y1), best first
+    box_scores: np.ndarray | None = None  # N
+    mask: np.ndarray | None = None  # H x W bool
+    mask_prob: np.ndarray | None = None  # H x W
+    keypoints: np.ndarray | None = None  # K x 2 (u, v)
+    keypoint_scores: np.ndarray | None = None  # K
+    parts: np.ndarray | None = None  # H x W uint8 region index
+    part_confidence: np.ndarray | None = None  # H x W
+
+
+class Detector:
+    """A loaded network and its decoding, for images of the camera's resolution."""
+
+    def __init__(self, model: LoadedModel, threads: int | None = None):
+        self.model = model
+        self.method = model.method
+        self.threads = threads
+        # Denormal floats slow CPU inference by an order of magnitude: flush them to zero
+        # (a process-wide torch setting).
+        torch.set_flush_denormal(True)
+        thresholds = model.metadata.get("thresholds", {})
+        self.box_threshold = float(thresholds.get("box", BOX_THRESHOLD))
+        self.mask_threshold = float(thresholds.get("mask", MASK_THRESHOLD))
+        self.keypoint_threshold = float(thresholds.get("keypoint", KEYPOINT_THRESHOLD))
+
+    def forward(self, color: np.ndarray) -> torch.Tensor:
+        """The raw network output of one RGB uint8 image at the network's input size."""
+        w, h = self.model.input_size
+        if color.shape[:2] != (h, w):
+            color = cv2.resize(color, (w, h), interpolation=cv2.INTER_AREA)
+        if self.threads is not None and torch.get_num_threads() != self.threads:
+            torch.set_num_threads(self.threads)
+        with torch.inference_mode():
+            return self.model.net(networks.to_input(color))
+
+    def decode(self, out: torch.Tensor, image_size: tuple[int, int]) -> Prediction2D:
+        """The 2D result at `image_size` (H, W) from a raw output at the network's input size."""
+        h, w = image_size
+        in_w, in_h = self.model.input_size
+        sx, sy = w / in_w, h / in_h
+        m = self.method
+        if m is Method.BODY_RECOGNITION:
+            boxes, scores = networks.decode_boxes(out, threshold=self.box_threshold,
+                                                  image_size=(in_h, in_w))
+            boxes = (boxes + 0.5) * np.array([sx, sy, sx, sy]) - 0.5
+            return Prediction2D(boxes=boxes, box_scores=scores)
+        if m is Method.BODY_SEGMENTATION:
+            mask, prob = networks.decode_mask(out, (h, w), self.mask_threshold)
+            return Prediction2D(mask=mask, mask_prob=prob)
+        if m is Method.POSE_ESTIMATION:
+            uv, scores = networks.decode_keypoints(out)
+            uv = (uv + 0.5) * np.array([sx, sy]) - 0.5
+            return Prediction2D(keypoints=uv, keypoint_scores=scores)
+        parts, confidence = networks.decode_parts(out, (h, w))
+        return Prediction2D(parts=parts, part_confidence=confidence)
+
+    def predict(self, color: np.ndarray) -> Prediction2D:
+        return self.decode(self.forward(color), color.shape[:2])
+
+
+@dataclasses.dataclass(frozen=True)
+class Extracted:
+    points: list[ExtractedPoint]
+    detected: bool  # the network saw a person (a box, mask pixels, a keypoint, a part)
+
+
+def extract_points(method: Method, prediction: Prediction2D, depth: np.ndarray,
+                   intrinsics: CameraIntrinsics, X_WC, hull: np.ndarray, *,
+                   d_thres: float = extraction.D_THRES, d_max: float = extraction.D_MAX,
+                   keypoint_threshold: float = KEYPOINT_THRESHOLD,
+                   window: int = extraction.KEYPOINT_WINDOW) -> Extracted:
+    """The paper's 3D extraction of `method` (see `extraction`)."""
+    kwargs = dict(d_thres=d_thres, d_max=d_max)
+    if method is Method.BODY_RECOGNITION:
+        if prediction.boxes is None or len(prediction.boxes) == 0:
+            return Extracted([], False)
+        # One whole-body point: the closest over the detected boxes.
+        found = [extraction.closest_point_in_box(depth, box, intrinsics, X_WC, hull,
+                                                 confidence=score, **kwargs)
+                 for box, score in zip(prediction.boxes, prediction.box_scores)]
+        found = [p for p in found if p is not None]
+        return Extracted([min(found, key=lambda p: p.hull_distance)] if found else [], True)
+    if method is Method.BODY_SEGMENTATION:
+        if not prediction.mask.any():
+            return Extracted([], False)
+        confidence = float(prediction.mask_prob[prediction.mask].mean())
+        point = extraction.closest_point_in_mask(depth, prediction.mask, intrinsics, X_WC, hull,
+                                                 confidence=confidence, **kwargs)
+        return Extracted([point] if point is not None else [], True)
+    if method is Method.POSE_ESTIMATION:
+        seen = prediction.keypoint_scores >= keypoint_threshold
+        points = extraction.keypoint_points(depth, prediction.keypoints,
+                                            prediction.keypoint_scores, intrinsics, X_WC, hull,
+                                            min_score=keypoint_threshold, window=window, **kwargs)
+        return Extracted(list(points.values()), bool(seen.any()))
+    parts = prediction.parts
+    counts = np.bincount(parts.ravel(), minlength=extraction.NUM_PART_CLASSES)
+    small = np.flatnonzero(counts < MIN_PART_PIXELS)
+    if len(small):
+        parts = np.where(np.isin(parts, small), 0, parts).astype(np.uint8)
+    points = extraction.closest_point_per_part(depth, parts, intrinsics, X_WC, hull,
+                                               confidence=prediction.part_confidence, **kwargs)
+    return Extracted(list(points.values()), bool((parts > 0).any()))
+
+
+@dataclasses.dataclass(frozen=True)
+class StageTimes:
+    t_alg: float  # s, the network's inference and decoding
+    t_3d: float  # s, the 3D extraction and world transform
+
+
+class PerceptionMethod:
+    """A method's network and 3D extraction: color + depth + hull -> PerceptionOutput."""
+
+    def __init__(self, method: Method | str, intrinsics: CameraIntrinsics, X_WC, *,
+                 model: LoadedModel | None = None, weights=None, threads: int | None = 2,
+                 d_thres: float = extraction.D_THRES, d_max: float = extraction.D_MAX):
+        self.method = Method.parse(method) if isinstance(method, str) else method
+        self.model = model if model is not None else load_model(weights, self.method)
+        if self.model.method is not self.method:
+            raise ValueError(f"model is for {self.model.method.value}, not {self.method.value}")
+        self.detector = Detector(self.model, threads=threads)
+        self.intrinsics = intrinsics
+        self.X_WC = extraction.as_pose_matrix(X_WC)
+        self.d_thres, self.d_max = d_thres, d_max
+
+    def run(self, color: np.ndarray, depth: np.ndarray, hull: np.ndarray
+            ) -> tuple[Prediction2D, Extracted, StageTimes]:
+        """The 2D prediction, the extracted points and the stage times; may raise."""
+        color = np.asarray(color)
+        if color.ndim != 3 or color.shape[2] < 3:
+            raise ValueError(f"colour image must be H x W x 3 (or 4), got {color.shape}")
+        color = np.ascontiguousarray(color[:, :, :3], dtype=np.uint8)
+        depth = extraction.depth_2d(depth)
+        k = self.intrinsics
+        if color.shape[:2] != (k.height, k.width) or depth.shape != (k.height, k.width):
+            raise ValueError(f"images {color.shape[:2]} / {depth.shape} do not match the camera "
+                             f"({k.height}, {k.width})")
+        t0 = time.perf_counter()
+        prediction = self.detector.predict(color)
+        t1 = time.perf_counter()
+        extracted = extract_points(self.method, prediction, depth, k, self.X_WC, hull,
+                                   d_thres=self.d_thres, d_max=self.d_max,
+                                   keypoint_threshold=self.detector.keypoint_threshold)
+        t2 = time.perf_counter()
+        return prediction, extracted, StageTimes(t1 - t0, t2 - t1)
+
+    def process(self, color: np.ndarray, depth: np.ndarray, hull: np.ndarray,
+                capture_time: float, release_time: float | None = None,
+                t_cap: float = 0.0) -> PerceptionOutput:
+        """One frame to a PerceptionOutput; never raises. `release_time` None releases the output
+        at capture_time + t_cap + the measured t_alg + t_3d."""
+        start = time.perf_counter()
+        try:
+            _, extracted, times = self.run(color, depth, hull)
+        except Exception as e:  # noqa: BLE001 - any failure of the method must fail safe
+            elapsed = time.perf_counter() - start
+            release = release_time if release_time is not None else capture_time + t_cap + elapsed
+            last = traceback.extract_tb(e.__traceback__)[-1] if e.__traceback__ else None
+            where = f" at {last.filename.rsplit('/', 1)[-1]}:{last.lineno}" if last else ""
+            return PerceptionOutput(
+                method=self.method.value, capture_time=capture_time, release_time=release,
+                status=PerceptionStatus.FAILED, message=f"{type(e).__name__}: {e}{where}",
+                timings=(("t_cap", t_cap), ("t_alg", elapsed), ("t_3d", 0.0)))
+        return self.to_output(extracted, times, capture_time, release_time, t_cap)
+
+    def to_output(self, extracted: Extracted, times: StageTimes, capture_time: float,
+                  release_time: float | None, t_cap: float) -> PerceptionOutput:
+        release = release_time if release_time is not None else \
+            capture_time + t_cap + times.t_alg + times.t_3d
+        timings = (("t_cap", t_cap), ("t_alg", times.t_alg), ("t_3d", times.t_3d))
+        points = tuple(BodyPoint(region=p.region, p_W=np.asarray(p.p_W, float), depth=p.depth,
+                                 confidence=p.confidence, capture_time=capture_time)
+                       for p in extracted.points)
+        if points:
+            status, message = PerceptionStatus.OK, ""
+        elif extracted.detected:
+            # A person was seen but no valid depth was found for them: not "nobody there".
+            status = PerceptionStatus.FAILED
+            message = "person detected but no valid depth in the detection"
+        else:
+            status, message = PerceptionStatus.NO_PERSON, ""
+        return PerceptionOutput(method=self.method.value, capture_time=capture_time,
+                                release_time=release, status=status, points=points,
+                                message=message, timings=timings)

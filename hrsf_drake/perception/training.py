@@ -1,0 +1,338 @@
+"""Training the perception networks on the CPU from the synthetic dataset, in a bounded time.
+
+Per step: a batch of random training frames, augmented (random scale 0.75-1.3 and shift, a
+horizontal flip with left and right keypoints swapped, brightness, contrast, gamma, per-channel
+gain, saturation, noise and blur), through the network; the loss of the method:
+
+- body_recognition: CenterNet's penalty-reduced focal loss on the centre heatmap (stride 4,
+  Gaussians of sigma 0.15 x the box's shorter side), L1 on log size and on the centre offset;
+- body_segmentation: binary cross-entropy plus soft Dice at the image resolution;
+- pose_estimation: focal loss on the keypoint heatmaps (stride 2, sigma 1.25 cells) of the visible
+  keypoints;
+- body_part_segmentation: class-weighted cross-entropy (weights from the training set's pixel
+  frequencies) plus soft Dice over the classes present, at the image resolution.
+
+AdamW with a linear warm-up and a cosine decay over the time budget (the schedule follows the wall
+clock, so a run ends when its budget does). Validation on held-out shards at the end gives the
+scores of `scores`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from hrsf_drake.perception import dataset as dataset_io
+from hrsf_drake.perception import networks, scores
+from hrsf_drake.perception.extraction import KEYPOINT_NAMES, NUM_PART_CLASSES
+from hrsf_drake.perception.ground_truth import box_from_mask
+from hrsf_drake.perception.inference import Detector
+from hrsf_drake.perception.methods import Method
+from hrsf_drake.perception.weights import LoadedModel
+
+# Left/right keypoint pairs, swapped by a horizontal flip.
+FLIP_PERMUTATION = np.array([KEYPOINT_NAMES.index(
+    n.replace("_left", "_TMP").replace("_right", "_left").replace("_TMP", "_right"))
+    for n in KEYPOINT_NAMES])
+KEYS = ("color", "parts", "box", "kp_uv", "kp_visible", "pose_class")
+KEYPOINT_SIGMA = 1.25  # cells of the stride-2 heatmap
+
+
+@dataclasses.dataclass
+class TrainConfig:
+    method: Method
+    time_budget: float = 600.0  # s of training (validation comes on top)
+    batch_size: int = 8
+    learning_rate: float = 3e-3
+    weight_decay: float = 1e-4
+    seed: int = 0
+    threads: int = 2
+    validation_fraction: float = 0.1
+    max_validation_frames: int = 600
+    augment: bool = True
+    log_every: int = 25
+
+
+@dataclasses.dataclass
+class Frames:
+    color: np.ndarray
+    parts: np.ndarray
+    box: np.ndarray
+    kp_uv: np.ndarray
+    kp_visible: np.ndarray
+    pose_class: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.color)
+
+    @classmethod
+    def load(cls, files: list[Path]) -> "Frames":
+        arrays = dataset_io.load_shards(files, KEYS)
+        return cls(**{k: arrays[k] for k in KEYS})
+
+
+def augment(rng: np.random.Generator, color: np.ndarray, parts: np.ndarray, kp_uv: np.ndarray,
+            kp_visible: np.ndarray):
+    """A randomly transformed copy (see the module docstring) of one frame."""
+    h, w = parts.shape
+    s = rng.uniform(0.75, 1.3)
+    flip = rng.random() < 0.5
+    a = -s if flip else s
+    cx, cy = (w - 1) / 2, (h - 1) / 2
+    tx, ty = rng.uniform(-0.15, 0.15) * w, rng.uniform(-0.15, 0.15) * h
+    # x' = a (x - cx) + cx + tx, y' = s (y - cy) + cy + ty (pixel centres).
+    M = np.array([[a, 0, cx - a * cx + tx], [0, s, cy - s * cy + ty]])
+    border = tuple(int(v) for v in rng.integers(0, 256, 3))
+    color = cv2.warpAffine(color, M, (w, h), flags=cv2.INTER_LINEAR,
+                           borderMode=cv2.BORDER_CONSTANT, borderValue=border)
+    parts = cv2.warpAffine(parts, M, (w, h), flags=cv2.INTER_NEAREST,
+                           borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+    uv = kp_uv @ M[:, :2].T + M[:, 2]
+    visible = kp_visible.copy()
+    if flip:
+        uv, visible = uv[FLIP_PERMUTATION], visible[FLIP_PERMUTATION]
+    inside = (uv[:, 0] >= -0.5) & (uv[:, 0] < w - 0.5) & (uv[:, 1] >= -0.5) & (uv[:, 1] < h - 0.5)
+    visible &= inside & np.all(np.isfinite(uv), axis=1)
+    # Photometric.
+    x = color.astype(np.float32) / 255.0
+    if rng.random() < 0.8:
+        x = x * rng.uniform(0.6, 1.4) + rng.uniform(-0.12, 0.12)
+        x = (x - x.mean()) * rng.uniform(0.7, 1.3) + x.mean()
+        x = x * rng.uniform(0.85, 1.15, 3)
+        gray = x.mean(axis=2, keepdims=True)
+        x = gray + (x - gray) * rng.uniform(0.5, 1.4)
+        x = np.clip(x, 0, 1) ** rng.uniform(0.7, 1.4)
+    if rng.random() < 0.3:
+        k = int(rng.choice([3, 5]))
+        x = cv2.GaussianBlur(x, (k, k), 0)
+    if rng.random() < 0.5:
+        x = x + rng.normal(0, rng.uniform(0.005, 0.03), x.shape).astype(np.float32)
+    color = (np.clip(x, 0, 1) * 255 + 0.5).astype(np.uint8)
+    return color, parts, uv, visible
+
+
+def _gaussian(shape, cx, cy, sigma) -> np.ndarray:
+    h, w = shape
+    ys, xs = np.ogrid[:h, :w]
+    return np.exp(-((xs - cx) ** 2 + (ys - cy) ** 2) / (2 * sigma ** 2))
+
+
+def box_targets(boxes: list[np.ndarray | None], shape: tuple[int, int]) -> dict[str, torch.Tensor]:
+    h, w = shape
+    hs, ws = -(-h // networks.BOX_STRIDE), -(-w // networks.BOX_STRIDE)
+    n = len(boxes)
+    heat = np.zeros((n, 1, hs, ws), np.float32)
+    size = np.zeros((n, 2, hs, ws), np.float32)
+    offset = np.zeros((n, 2, hs, ws), np.float32)
+    where = np.zeros((n, 1, hs, ws), np.float32)
+    for i, box in enumerate(boxes):
+        if box is None:
+            continue
+        cx, cy = networks.image_to_stride(np.array([(box[0] + box[2]) / 2, (box[1] + box[3]) / 2]),
+                                          networks.BOX_STRIDE)
+        bw, bh = max(box[2] - box[0], 1.0), max(box[3] - box[1], 1.0)
+        sigma = max(0.8, 0.15 * min(bw, bh) / networks.BOX_STRIDE)
+        c, r = int(np.clip(round(cx), 0, ws - 1)), int(np.clip(round(cy), 0, hs - 1))
+        g = _gaussian((hs, ws), c, r, sigma)
+        g[r, c] = 1.0
+        heat[i, 0] = g
+        size[i, :, r, c] = np.log([bw / networks.BOX_STRIDE, bh / networks.BOX_STRIDE])
+        offset[i, :, r, c] = [cx - c, cy - r]
+        where[i, 0, r, c] = 1.0
+    return {k: torch.from_numpy(v) for k, v in
+            dict(heat=heat, size=size, offset=offset, where=where).items()}
+
+
+def keypoint_targets(uv: np.ndarray, visible: np.ndarray, shape: tuple[int, int]) -> torch.Tensor:
+    h, w = shape
+    hs, ws = -(-h // networks.DENSE_STRIDE), -(-w // networks.DENSE_STRIDE)
+    n, k = visible.shape
+    heat = np.zeros((n, k, hs, ws), np.float32)
+    for i in range(n):
+        for j in np.flatnonzero(visible[i]):
+            cx, cy = networks.image_to_stride(uv[i, j], networks.DENSE_STRIDE)
+            heat[i, j] = _gaussian((hs, ws), cx, cy, KEYPOINT_SIGMA)
+            r, c = int(np.clip(round(cy), 0, hs - 1)), int(np.clip(round(cx), 0, ws - 1))
+            heat[i, j, r, c] = 1.0
+    return torch.from_numpy(heat)
+
+
+def focal_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """CenterNet's penalty-reduced pixel-wise focal loss (alpha 2, beta 4), per positive."""
+    p = torch.sigmoid(logits).clamp(1e-4, 1 - 1e-4)
+    pos = target.ge(0.999).float()
+    pos_loss = -torch.log(p) * (1 - p) ** 2 * pos
+    neg_loss = -torch.log(1 - p) * p ** 2 * (1 - target) ** 4 * (1 - pos)
+    return (pos_loss.sum() + neg_loss.sum()) / pos.sum().clamp(min=1.0)
+
+
+def dice_loss(prob: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+    """1 - soft Dice over the batch, per channel, averaged over the channels present."""
+    dims = (0, 2, 3)
+    inter = (prob * target).sum(dims)
+    total = prob.sum(dims) + target.sum(dims)
+    present = target.sum(dims) > 0
+    dice = (2 * inter + 1.0) / (total + 1.0)
+    return (1 - dice[present]).mean() if present.any() else prob.sum() * 0
+
+
+def part_class_weights(parts: np.ndarray) -> torch.Tensor:
+    counts = np.bincount(parts[::4, ::2, ::2].ravel(), minlength=NUM_PART_CLASSES).astype(float)
+    freq = counts / counts.sum()
+    median = np.median(freq[freq > 0])
+    weights = np.sqrt(median / np.maximum(freq, 1e-6))
+    return torch.tensor(np.clip(weights / weights[freq > 0].min(), 1.0, 20.0), dtype=torch.float32)
+
+
+def method_loss(method: Method, out: torch.Tensor, batch: dict,
+                class_weights: torch.Tensor | None) -> torch.Tensor:
+    size = batch["parts"].shape[-2:]
+    if method is Method.BODY_RECOGNITION:
+        t = batch["boxes"]
+        heat = focal_loss(out[:, :1], t["heat"])
+        n = t["where"].sum().clamp(min=1.0)
+        size_l = (torch.abs(out[:, 1:3] - t["size"]) * t["where"]).sum() / n
+        offset_l = (torch.abs(out[:, 3:5] - t["offset"]) * t["where"]).sum() / n
+        return heat + size_l + offset_l
+    if method is Method.BODY_SEGMENTATION:
+        logits = networks.upsample_logits(out, size)
+        target = (batch["parts"] > 0).float()[:, None]
+        return F.binary_cross_entropy_with_logits(logits, target) + \
+            dice_loss(torch.sigmoid(logits), target)
+    if method is Method.POSE_ESTIMATION:
+        return focal_loss(out, batch["heatmaps"])
+    logits = networks.upsample_logits(out, size)
+    target = batch["parts"].long()
+    ce = F.cross_entropy(logits, target, weight=class_weights)
+    onehot = F.one_hot(target, NUM_PART_CLASSES).permute(0, 3, 1, 2).float()
+    return ce + dice_loss(torch.softmax(logits, dim=1)[:, 1:], onehot[:, 1:])
+
+
+def make_batch(method: Method, frames: Frames, indices: np.ndarray, rng: np.random.Generator,
+               do_augment: bool) -> dict:
+    colors, parts_list, uvs, viss, boxes = [], [], [], [], []
+    for i in indices:
+        color, parts = frames.color[i], frames.parts[i]
+        uv = frames.kp_uv[i].astype(float)
+        vis = frames.kp_visible[i].copy()
+        if do_augment:
+            color, parts, uv, vis = augment(rng, color, parts, uv, vis)
+        colors.append(color)
+        parts_list.append(parts)
+        uvs.append(uv)
+        viss.append(vis)
+        boxes.append(box_from_mask(parts > 0))
+    parts_arr = np.stack(parts_list)
+    batch = {"x": networks.to_input(np.stack(colors)), "parts": torch.from_numpy(parts_arr)}
+    shape = parts_arr.shape[1:]
+    if method is Method.BODY_RECOGNITION:
+        batch["boxes"] = box_targets(boxes, shape)
+    elif method is Method.POSE_ESTIMATION:
+        batch["heatmaps"] = keypoint_targets(np.stack(uvs), np.stack(viss), shape)
+    return batch
+
+
+@dataclasses.dataclass
+class TrainResult:
+    net: networks.PerceptionNet
+    steps: int
+    samples: int
+    seconds: float
+    final_loss: float
+    loss_log: list[tuple[int, float, float]]  # (step, seconds, mean loss)
+
+
+def train(config: TrainConfig, frames: Frames, *, net: networks.PerceptionNet | None = None,
+          progress=print) -> TrainResult:
+    torch.manual_seed(config.seed)
+    torch.set_num_threads(config.threads)
+    # Denormal floats made training steps 10 times slower on these CPUs: flush them to zero.
+    torch.set_flush_denormal(True)
+    rng = np.random.default_rng(config.seed)
+    net = net or networks.PerceptionNet(config.method)
+    net.train()
+    optimizer = torch.optim.AdamW(net.parameters(), lr=config.learning_rate,
+                                  weight_decay=config.weight_decay)
+    class_weights = part_class_weights(frames.parts) \
+        if config.method is Method.BODY_PART_SEGMENTATION else None
+    start = time.perf_counter()
+    step, samples, losses, log = 0, 0, [], []
+    while True:
+        elapsed = time.perf_counter() - start
+        if elapsed >= config.time_budget:
+            break
+        fraction = elapsed / config.time_budget
+        lr = config.learning_rate * (min(1.0, fraction / 0.03) *
+                                     0.5 * (1 + math.cos(math.pi * fraction)))
+        for group in optimizer.param_groups:
+            group["lr"] = max(lr, 1e-6)
+        indices = rng.integers(0, len(frames), config.batch_size)
+        batch = make_batch(config.method, frames, indices, rng, config.augment)
+        out = net(batch["x"])
+        loss = method_loss(config.method, out, batch, class_weights)
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(net.parameters(), 5.0)
+        optimizer.step()
+        losses.append(float(loss.detach()))
+        step += 1
+        samples += len(indices)
+        if step % config.log_every == 0:
+            mean = float(np.mean(losses[-config.log_every:]))
+            log.append((step, time.perf_counter() - start, mean))
+            if progress:
+                progress(f"{config.method.value}: step {step}, {samples} samples, "
+                         f"{time.perf_counter() - start:.0f} s, lr {lr:.2e}, loss {mean:.4f}")
+    net.eval()
+    final = float(np.mean(losses[-config.log_every:])) if losses else float("nan")
+    return TrainResult(net, step, samples, time.perf_counter() - start, final, log)
+
+
+def validate(model: LoadedModel, frames: Frames, *, threads: int = 2) -> dict:
+    """The method's validation scores (see `scores`) and its inference time per frame."""
+    torch.set_num_threads(threads)
+    detector = Detector(model, threads=threads)
+    method = model.method
+    detections, truths, per_frame = [], [], []
+    confusion = scores.ConfusionMatrix(2 if method is Method.BODY_SEGMENTATION
+                                       else NUM_PART_CLASSES)
+    pck = scores.PckCounter()
+    times = []
+    for i in range(len(frames)):
+        color = frames.color[i]
+        t0 = time.perf_counter()
+        prediction = detector.predict(color)
+        times.append(time.perf_counter() - t0)
+        truth_mask = frames.parts[i] > 0
+        box = frames.box[i] if np.all(np.isfinite(frames.box[i])) else None
+        if method is Method.BODY_RECOGNITION:
+            detections.append((prediction.boxes, prediction.box_scores))
+            truths.append(box)
+        elif method is Method.BODY_SEGMENTATION:
+            confusion.add(truth_mask, prediction.mask)
+            if truth_mask.any():
+                per_frame.append(scores.frame_mask_iou(truth_mask, prediction.mask))
+        elif method is Method.POSE_ESTIMATION:
+            pck.add(prediction.keypoints, prediction.keypoint_scores, frames.kp_uv[i],
+                    frames.kp_visible[i], box, detector.keypoint_threshold)
+        else:
+            confusion.add(frames.parts[i], prediction.parts)
+    result: dict = {"frames": len(frames),
+                    "inference_ms_median": 1e3 * float(np.median(times)),
+                    "inference_ms_p95": 1e3 * float(np.percentile(times, 95))}
+    if method is Method.BODY_RECOGNITION:
+        result["ap50"] = scores.average_precision(detections, truths, 0.5)
+    elif method is Method.BODY_SEGMENTATION:
+        result.update(scores.mask_scores(confusion, per_frame))
+    elif method is Method.POSE_ESTIMATION:
+        result.update(pck.scores())
+    else:
+        result.update(scores.part_scores(confusion))
+    return result
