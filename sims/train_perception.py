@@ -68,6 +68,7 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
                                         for f in dataclasses.fields(training.Frames)})
     height, width = train_frames.parts.shape[1:]
     intrinsics = dataset_io.load_shards(train_files[:1], ("frame_id",))["intrinsics"]
+    progress = progress or (lambda message: None)
     progress(f"loaded {len(train_frames)} training and {len(val_frames)} validation frames "
              f"({width} x {height}) in {time.perf_counter() - t0:.0f} s")
     command = command or "python sims/train_perception.py " + " ".join(

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -93,6 +94,15 @@ class Perception(LeafSystem):
     def latency(self) -> float | None:
         """The configured latency (s), or None when it is measured."""
         return self._latency
+
+    def worst_case_latency(self) -> float:
+        """For a configured latency L: the longest time (s) from an event to the release of an
+        output that shows it, the wait for the next frame taken plus L (measured latencies are
+        reported by `sims/perception_latency.py` instead)."""
+        if self._latency is None:
+            raise ValueError("the latency is measured; it has no configured worst case")
+        ticks = max(1, math.ceil(self._latency / self._frame_period - 1e-9))
+        return ticks * self._frame_period + self._latency
 
     def frames_processed(self, context) -> int:
         return context.get_abstract_state(self._state).get_value().frames_processed

@@ -169,14 +169,17 @@ def closest_point_per_part(depth: np.ndarray, parts: np.ndarray, intrinsics: Cam
     # One sort orders every region's pixels by (label, distance, distance to the centre).
     order = np.lexsort((d_center, d, labels))
     first = order[np.r_[True, labels[order][1:] != labels[order][:-1]]]
+    if confidence is not None:
+        flat = parts.ravel().astype(np.int64)
+        sums = np.bincount(flat, weights=np.asarray(confidence, float).ravel(),
+                           minlength=NUM_PART_CLASSES)
+        counts = np.maximum(np.bincount(flat, minlength=NUM_PART_CLASSES), 1)
+        mean_confidence = np.clip(sums / counts, 0.0, 1.0)
     for i in first:
         region = REGIONS[labels[i] - 1]
-        if confidence is not None:
-            conf = float(np.mean(confidence[parts == labels[i]]))
-        else:
-            conf = 1.0
+        conf = float(mean_confidence[labels[i]]) if confidence is not None else 1.0
         result[region] = ExtractedPoint(region, p_W[i], float(zs[i]), (float(us[i]), float(vs[i])),
-                                        float(np.clip(conf, 0.0, 1.0)), float(d[i]))
+                                        conf, float(d[i]))
     return result
 
 

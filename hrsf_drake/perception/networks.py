@@ -118,7 +118,7 @@ class PerceptionNet(nn.Module):
 
 
 # ImageNet-free normalisation: the images are synthetic, so a fixed affine map to about [-2, 2].
-_MEAN, _SCALE = 0.45, 1.0 / 0.25
+INPUT_MEAN, INPUT_SCALE = 0.45, 1.0 / 0.25
 
 
 def to_input(images: np.ndarray) -> torch.Tensor:
@@ -130,7 +130,7 @@ def to_input(images: np.ndarray) -> torch.Tensor:
         raise ValueError(f"expected RGB uint8 images (N x H x W x 3), got {images.dtype} "
                          f"{images.shape}")
     x = torch.from_numpy(np.ascontiguousarray(images)).permute(0, 3, 1, 2).float()
-    return (x * (1.0 / 255.0) - _MEAN) * _SCALE
+    return (x * (1.0 / 255.0) - INPUT_MEAN) * INPUT_SCALE
 
 
 def upsample_logits(out: torch.Tensor, size: tuple[int, int]) -> torch.Tensor:

@@ -6,11 +6,12 @@ gain, saturation, noise and blur), through the network; the loss of the method:
 
 - body_recognition: CenterNet's penalty-reduced focal loss on the centre heatmap (stride 4,
   Gaussians of sigma 0.15 x the box's shorter side), L1 on log size and on the centre offset;
-- body_segmentation: binary cross-entropy plus soft Dice at the image resolution;
+- body_segmentation: binary cross-entropy plus soft Dice at the output's stride 2 (targets: the
+  2 x 2 blocks' majority label);
 - pose_estimation: focal loss on the keypoint heatmaps (stride 2, sigma 1.25 cells) of the visible
   keypoints;
 - body_part_segmentation: class-weighted cross-entropy (weights from the training set's pixel
-  frequencies) plus soft Dice over the classes present, at the image resolution.
+  frequencies) plus soft Dice over the classes present, at stride 2 like the mask.
 
 AdamW with a linear warm-up and a cosine decay over the time budget (the schedule follows the wall
 clock, so a run ends when its budget does). Validation on held-out shards at the end gives the
@@ -100,22 +101,49 @@ def augment(rng: np.random.Generator, color: np.ndarray, parts: np.ndarray, kp_u
         uv, visible = uv[FLIP_PERMUTATION], visible[FLIP_PERMUTATION]
     inside = (uv[:, 0] >= -0.5) & (uv[:, 0] < w - 0.5) & (uv[:, 1] >= -0.5) & (uv[:, 1] < h - 0.5)
     visible &= inside & np.all(np.isfinite(uv), axis=1)
-    # Photometric.
-    x = color.astype(np.float32) / 255.0
-    if rng.random() < 0.8:
-        x = x * rng.uniform(0.6, 1.4) + rng.uniform(-0.12, 0.12)
-        x = (x - x.mean()) * rng.uniform(0.7, 1.3) + x.mean()
-        x = x * rng.uniform(0.85, 1.15, 3)
-        gray = x.mean(axis=2, keepdims=True)
-        x = gray + (x - gray) * rng.uniform(0.5, 1.4)
-        x = np.clip(x, 0, 1) ** rng.uniform(0.7, 1.4)
-    if rng.random() < 0.3:
-        k = int(rng.choice([3, 5]))
-        x = cv2.GaussianBlur(x, (k, k), 0)
-    if rng.random() < 0.5:
-        x = x + rng.normal(0, rng.uniform(0.005, 0.03), x.shape).astype(np.float32)
-    color = (np.clip(x, 0, 1) * 255 + 0.5).astype(np.uint8)
     return color, parts, uv, visible
+
+
+def photometric(x: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
+    """Per image of a batch (N x 3 x H x W, in [0, 1]): brightness, contrast, per-channel gain,
+    saturation and gamma (80 % of images), a 3 x 3 blur (30 %), Gaussian noise (50 %)."""
+    n = x.shape[0]
+
+    def u(low, high, *shape):
+        return low + (high - low) * torch.rand(n, *shape, 1, 1, generator=generator)
+
+    jitter = (torch.rand(n, 1, 1, 1, generator=generator) < 0.8).float()
+    y = x * u(0.6, 1.4, 1) + u(-0.12, 0.12, 1)
+    mean = y.mean(dim=(1, 2, 3), keepdim=True)
+    y = (y - mean) * u(0.7, 1.3, 1) + mean
+    y = y * u(0.85, 1.15, 3)
+    gray = y.mean(dim=1, keepdim=True)
+    y = gray + (y - gray) * u(0.5, 1.4, 1)
+    y = y.clamp(0, 1) ** u(0.7, 1.4, 1)
+    x = jitter * y + (1 - jitter) * x
+    blur = (torch.rand(n, 1, 1, 1, generator=generator) < 0.3).float()
+    x = blur * F.avg_pool2d(x, 3, 1, 1, count_include_pad=False) + (1 - blur) * x
+    noisy = (torch.rand(n, 1, 1, 1, generator=generator) < 0.5).float()
+    sigma = u(0.005, 0.03, 1) * noisy
+    x = x + sigma * torch.randn(x.shape, generator=generator)
+    return x.clamp(0, 1)
+
+
+def downsample_parts(parts: np.ndarray) -> np.ndarray:
+    """Region index images (N x H x W) at stride 2: the most frequent label of each 2 x 2 block
+    (ties: the larger label, so thin parts survive against the background)."""
+    n, h, w = parts.shape
+    hp, wp = -(-h // 2) * 2, -(-w // 2) * 2
+    padded = np.zeros((n, hp, wp), parts.dtype)
+    padded[:, :h, :w] = parts
+    blocks = padded.reshape(n, hp // 2, 2, wp // 2, 2).transpose(0, 1, 3, 2, 4).reshape(
+        n, hp // 2, wp // 2, 4).astype(np.int64)
+    counts = np.zeros((n, hp // 2, wp // 2, NUM_PART_CLASSES), np.int64)
+    for k in range(4):
+        np.put_along_axis(counts, blocks[..., k:k + 1],
+                          np.take_along_axis(counts, blocks[..., k:k + 1], -1) + 1, -1)
+    score = counts * NUM_PART_CLASSES + np.arange(NUM_PART_CLASSES)
+    return score.argmax(-1).astype(np.uint8)
 
 
 def _gaussian(shape, cx, cy, sigma) -> np.ndarray:
@@ -193,7 +221,6 @@ def part_class_weights(parts: np.ndarray) -> torch.Tensor:
 
 def method_loss(method: Method, out: torch.Tensor, batch: dict,
                 class_weights: torch.Tensor | None) -> torch.Tensor:
-    size = batch["parts"].shape[-2:]
     if method is Method.BODY_RECOGNITION:
         t = batch["boxes"]
         heat = focal_loss(out[:, :1], t["heat"])
@@ -202,21 +229,19 @@ def method_loss(method: Method, out: torch.Tensor, batch: dict,
         offset_l = (torch.abs(out[:, 3:5] - t["offset"]) * t["where"]).sum() / n
         return heat + size_l + offset_l
     if method is Method.BODY_SEGMENTATION:
-        logits = networks.upsample_logits(out, size)
-        target = (batch["parts"] > 0).float()[:, None]
-        return F.binary_cross_entropy_with_logits(logits, target) + \
-            dice_loss(torch.sigmoid(logits), target)
+        target = (batch["parts2"] > 0).float()[:, None]
+        return F.binary_cross_entropy_with_logits(out, target) + \
+            dice_loss(torch.sigmoid(out), target)
     if method is Method.POSE_ESTIMATION:
         return focal_loss(out, batch["heatmaps"])
-    logits = networks.upsample_logits(out, size)
-    target = batch["parts"].long()
-    ce = F.cross_entropy(logits, target, weight=class_weights)
+    target = batch["parts2"].long()
+    ce = F.cross_entropy(out, target, weight=class_weights)
     onehot = F.one_hot(target, NUM_PART_CLASSES).permute(0, 3, 1, 2).float()
-    return ce + dice_loss(torch.softmax(logits, dim=1)[:, 1:], onehot[:, 1:])
+    return ce + dice_loss(torch.softmax(out, dim=1)[:, 1:], onehot[:, 1:])
 
 
 def make_batch(method: Method, frames: Frames, indices: np.ndarray, rng: np.random.Generator,
-               do_augment: bool) -> dict:
+               do_augment: bool, generator: torch.Generator | None = None) -> dict:
     colors, parts_list, uvs, viss, boxes = [], [], [], [], []
     for i in indices:
         color, parts = frames.color[i], frames.parts[i]
@@ -230,7 +255,12 @@ def make_batch(method: Method, frames: Frames, indices: np.ndarray, rng: np.rand
         viss.append(vis)
         boxes.append(box_from_mask(parts > 0))
     parts_arr = np.stack(parts_list)
-    batch = {"x": networks.to_input(np.stack(colors)), "parts": torch.from_numpy(parts_arr)}
+    x = torch.from_numpy(np.stack(colors)).permute(0, 3, 1, 2).float() * (1.0 / 255.0)
+    if do_augment:
+        x = photometric(x, generator if generator is not None else torch.Generator())
+    batch = {"x": (x - networks.INPUT_MEAN) * networks.INPUT_SCALE, "parts": torch.from_numpy(parts_arr)}
+    if method in (Method.BODY_SEGMENTATION, Method.BODY_PART_SEGMENTATION):
+        batch["parts2"] = torch.from_numpy(downsample_parts(parts_arr))
     shape = parts_arr.shape[1:]
     if method is Method.BODY_RECOGNITION:
         batch["boxes"] = box_targets(boxes, shape)
@@ -256,6 +286,7 @@ def train(config: TrainConfig, frames: Frames, *, net: networks.PerceptionNet | 
     # Denormal floats made training steps 10 times slower on these CPUs: flush them to zero.
     torch.set_flush_denormal(True)
     rng = np.random.default_rng(config.seed)
+    generator = torch.Generator().manual_seed(config.seed)
     net = net or networks.PerceptionNet(config.method)
     net.train()
     optimizer = torch.optim.AdamW(net.parameters(), lr=config.learning_rate,
@@ -274,7 +305,7 @@ def train(config: TrainConfig, frames: Frames, *, net: networks.PerceptionNet | 
         for group in optimizer.param_groups:
             group["lr"] = max(lr, 1e-6)
         indices = rng.integers(0, len(frames), config.batch_size)
-        batch = make_batch(config.method, frames, indices, rng, config.augment)
+        batch = make_batch(config.method, frames, indices, rng, config.augment, generator)
         out = net(batch["x"])
         loss = method_loss(config.method, out, batch, class_weights)
         optimizer.zero_grad(set_to_none=True)

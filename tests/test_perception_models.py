@@ -1,0 +1,220 @@
+"""Tests of the trained perception networks (models/perception/*.pt), their loading, and the
+Perception system in a Diagram."""
+
+from __future__ import annotations
+
+import hrsf_drake.perception  # noqa: F401  (sets the OpenMP wait policy before torch loads)
+
+import io
+import math
+
+import numpy as np
+import pytest
+import torch
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource
+
+from hrsf_drake.camera_config import CameraConfig
+from hrsf_drake.diagrams.render_scene import RenderScene
+from hrsf_drake.perception import evaluation, weights
+from hrsf_drake.perception.inference import PerceptionMethod
+from hrsf_drake.perception.methods import Method
+from hrsf_drake.perception.networks import PerceptionNet
+from hrsf_drake.perception.scene_sampling import IIWA_HOME, SceneSample, WorkerSample
+from hrsf_drake.perception.types import PerceptionStatus
+from hrsf_drake.systems.image_playback import ImagePlayback
+from hrsf_drake.systems.perception import Perception
+
+# The errors the trained methods must stay within on the test frames (m): for the whole-body
+# methods the distance of their point to the true closest visible point; for the part methods the
+# median over the regions found of the distance to the region's true point, and how many regions
+# (of those visible) they must find. An untrained network fails these.
+WHOLE_BODY_TOLERANCE = 0.35
+PART_TOLERANCE = 0.15
+MIN_REGION_FRACTION = 0.6
+
+
+def _scene_samples(scene: RenderScene):
+    """Two frames: standing at 2.5 m facing the camera, reaching at 3.5 m, robot at home."""
+    p_WC = scene.X_WC.translation()
+    samples = []
+    for distance, pose, yaw_offset in ((2.5, {}, 0.0),
+                                       (3.5, {"shoulder_right_flexion": 1.3,
+                                              "elbow_right": 0.3}, 0.4)):
+        x = p_WC[0] + distance * math.cos(scene.view_yaw + 0.12)
+        y = p_WC[1] + distance * math.sin(scene.view_yaw + 0.12)
+        joints = dict(pose, base_x=x, base_y=y, base_yaw=scene.view_yaw + math.pi + yaw_offset)
+        samples.append(SceneSample(WorkerSample("standing", joints, distance, None), IIWA_HOME,
+                                   (0.55, 0.56, 0.58, 1.0)))
+    return samples
+
+
+@pytest.fixture(scope="module")
+def frames():
+    scene = RenderScene(CameraConfig())
+    result = []
+    for sample in _scene_samples(scene):
+        frame = scene.render(sample)
+        truth = evaluation.Truth(frame.closest_W, frame.keypoints.p_W, frame.keypoints.visible,
+                                 frame.hull, frame.X_WC, "standing", "standing",
+                                 sample.worker.distance)
+        result.append((frame, truth))
+    return scene, result
+
+
+def _within_tolerance(method: Method, runner: PerceptionMethod, frames) -> tuple[bool, str]:
+    for frame, truth in frames:
+        _, extracted, _ = runner.run(frame.color, frame.depth, frame.hull)
+        comparisons = evaluation.compare_frame(method, extracted.points, False, truth)
+        errors = [np.linalg.norm(c.error_C) for c in comparisons if not c.failed]
+        if not method.per_region:
+            if len(errors) != 1 or errors[0] > WHOLE_BODY_TOLERANCE:
+                return False, f"whole-body errors {errors}"
+            continue
+        found = len(errors) / max(len(comparisons), 1)
+        if found < MIN_REGION_FRACTION or np.median(errors) > PART_TOLERANCE:
+            return False, f"found {found:.2f} of the regions, median error " \
+                          f"{np.median(errors) if errors else math.nan:.3f} m"
+    return True, ""
+
+
+@pytest.mark.parametrize("method", list(Method), ids=lambda m: m.value)
+def test_trained_method_finds_the_worker_and_an_untrained_one_does_not(method, frames):
+    scene, rendered = frames
+    model = weights.load_model(method=method)
+    assert model.metadata["validation"]  # scores are stored with the weights
+    runner = PerceptionMethod(method, scene.intrinsics, scene.X_WC, model=model)
+    ok, why = _within_tolerance(method, runner, rendered)
+    assert ok, f"trained {method.value}: {why}"
+    torch.manual_seed(0)
+    untrained = weights.LoadedModel(method, PerceptionNet(method).eval(), model.metadata,
+                                    model.path)
+    ok, _ = _within_tolerance(method, PerceptionMethod(method, scene.intrinsics, scene.X_WC,
+                                                       model=untrained), rendered)
+    assert not ok, f"an untrained {method.value} network passed the accuracy check"
+
+
+def test_committed_weights_are_small_and_documented():
+    total = 0.0
+    for method in Method:
+        path = weights.default_weights_path(method)
+        model = weights.load_model(path, method)
+        size = weights.file_size_mb(path)
+        total += size
+        assert size < 2.0
+        meta = model.metadata
+        assert meta["command"].startswith("python sims/train_perception.py")
+        assert isinstance(meta["seed"], int) and meta["input_size"] == [424, 240]
+        key = {"body_recognition": "ap50", "body_segmentation": "mask_iou",
+               "pose_estimation": "pck@0.1", "body_part_segmentation": "part_miou"}[method.value]
+        assert 0 < meta["validation"][key] <= 1
+    assert total < 8.0
+
+
+def test_bad_weights_files_give_clear_errors(tmp_path):
+    good = weights.default_weights_path(Method.POSE_ESTIMATION)
+    with pytest.raises(weights.WeightsError, match="no perception weights"):
+        weights.load_model(tmp_path / "missing.pt", Method.POSE_ESTIMATION)
+    garbage = tmp_path / "garbage.pt"
+    garbage.write_bytes(b"not a torch file at all")
+    with pytest.raises(weights.WeightsError, match="corrupt or not a torch"):
+        weights.load_model(garbage)
+    truncated = tmp_path / "truncated.pt"
+    truncated.write_bytes(good.read_bytes()[:5000])
+    with pytest.raises(weights.WeightsError, match="corrupt"):
+        weights.load_model(truncated)
+    with pytest.raises(weights.WeightsError, match="holds weights for pose_estimation"):
+        weights.load_model(good, Method.BODY_SEGMENTATION)
+    payload = torch.load(good, weights_only=True)
+
+    def write(name, data):
+        path = tmp_path / name
+        buffer = io.BytesIO()
+        torch.save(data, buffer)
+        path.write_bytes(buffer.getvalue())
+        return path
+
+    tampered = dict(payload, state_dict=dict(payload["state_dict"]))
+    key = next(k for k in tampered["state_dict"] if k.endswith("weight"))
+    tampered["state_dict"][key] = tampered["state_dict"][key] + 1.0
+    with pytest.raises(weights.WeightsError, match="checksum"):
+        weights.load_model(write("tampered.pt", tampered))
+    wider = dict(payload, arch=dict(payload["arch"], decoder=64))
+    with pytest.raises(weights.WeightsError, match="do not fit the network"):
+        weights.load_model(write("wider.pt", wider))
+    with pytest.raises(weights.WeightsError, match="architecture version"):
+        weights.load_model(write("old.pt", dict(payload, arch_version=0)))
+    with pytest.raises(weights.WeightsError, match="not an HRSF-Drake perception weights"):
+        weights.load_model(write("plain.pt", {"state_dict": payload["state_dict"]}))
+
+
+def _perception_diagram(runner, frame, *, latency, connect_hull=True):
+    builder = DiagramBuilder()
+    playback = builder.AddSystem(ImagePlayback([frame.color], [frame.depth], 30.0))
+    perception = builder.AddSystem(Perception(runner, frame_period=1 / 30, latency=latency,
+                                              t_cap=0.0))
+    builder.Connect(playback.GetOutputPort("color_image"), perception.GetInputPort("color_image"))
+    builder.Connect(playback.GetOutputPort("depth_image"), perception.GetInputPort("depth_image"))
+    if connect_hull:
+        hull = builder.AddSystem(ConstantVectorSource(frame.hull))
+        builder.Connect(hull.get_output_port(), perception.GetInputPort("hull"))
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    return simulator, perception, perception.GetMyContextFromRoot(simulator.get_context())
+
+
+def test_perception_system_timing_and_output(frames):
+    scene, rendered = frames
+    frame, _ = rendered[0]
+    runner = PerceptionMethod(Method.BODY_PART_SEGMENTATION, scene.intrinsics, scene.X_WC)
+    simulator, perception, context = _perception_diagram(runner, frame, latency=0.1)
+    port = perception.GetOutputPort("body_points")
+    simulator.AdvanceTo(0.05)
+    assert port.Eval(context) is None  # captured at 0, not released before 0.1
+    simulator.AdvanceTo(0.12)
+    out = port.Eval(context)
+    assert out.capture_time == 0.0 and out.release_time == pytest.approx(0.1)
+    assert out.status is PerceptionStatus.OK and out.problem() is None
+    assert {p.region for p in out.points} and all(p.region is not None for p in out.points)
+    assert dict(out.timings)["t_alg"] > 0
+    # The busy pipeline skipped the frames at 1/30 and 2/30: the next one is captured at 0.1.
+    simulator.AdvanceTo(0.21)
+    assert port.Eval(context).capture_time == pytest.approx(0.1)
+    assert perception.frames_processed(context) == 3  # captured at 0, 0.1 and 0.2
+
+
+def test_perception_system_fails_safe(frames):
+    scene, rendered = frames
+    frame, _ = rendered[0]
+    runner = PerceptionMethod(Method.POSE_ESTIMATION, scene.intrinsics, scene.X_WC)
+
+    def broken(color):
+        raise RuntimeError("inference exploded")
+
+    runner.detector.forward = broken
+    simulator, perception, context = _perception_diagram(runner, frame, latency=0.05)
+    simulator.AdvanceTo(0.06)
+    out = perception.GetOutputPort("body_points").Eval(context)
+    assert out.status is PerceptionStatus.FAILED and "inference exploded" in out.message
+    assert out.problem() is not None and out.release_time == pytest.approx(0.05)
+    # An unconnected hull input fails safe as well.
+    runner = PerceptionMethod(Method.POSE_ESTIMATION, scene.intrinsics, scene.X_WC)
+    simulator, perception, context = _perception_diagram(runner, frame, latency=0.05,
+                                                         connect_hull=False)
+    simulator.AdvanceTo(0.06)
+    assert perception.GetOutputPort("body_points").Eval(context).status is \
+        PerceptionStatus.FAILED
+
+
+def test_measured_latency_is_the_real_processing_time(frames):
+    scene, rendered = frames
+    frame, _ = rendered[0]
+    runner = PerceptionMethod(Method.BODY_SEGMENTATION, scene.intrinsics, scene.X_WC)
+    simulator, perception, context = _perception_diagram(runner, frame, latency=None)
+    simulator.AdvanceTo(1.0)
+    out = perception.GetOutputPort("body_points").Eval(context)
+    timings = dict(out.timings)
+    assert out.release_time - out.capture_time == pytest.approx(
+        timings["t_cap"] + timings["t_alg"] + timings["t_3d"])
+    assert 0 < timings["t_alg"] < 1.0
