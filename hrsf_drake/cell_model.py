@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 
+from pydrake.geometry import SceneGraph
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
@@ -49,3 +50,25 @@ def make_control_plant(time_step: float = 0.0) -> tuple[MultibodyPlant, CellMode
     model = add_robot_and_cell(plant)
     plant.Finalize()
     return plant, model
+
+
+@dataclasses.dataclass
+class RobotModel:
+    """A finalized robot-and-cell plant with its own SceneGraph, for kinematics and geometry.
+
+    Not part of any Diagram: blocks use it for forward kinematics (with their own contexts) and
+    for the shapes of the robot's geometry.
+    """
+
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    model: CellModel
+
+
+def make_robot_model() -> RobotModel:
+    scene_graph = SceneGraph()
+    plant = MultibodyPlant(0.0)
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    model = add_robot_and_cell(plant)
+    plant.Finalize()
+    return RobotModel(plant, scene_graph, model)

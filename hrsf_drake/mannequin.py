@@ -29,12 +29,15 @@ This module may use Drake but builds no Diagrams.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 
 import numpy as np
-from pydrake.geometry import GeometryId, PerceptionProperties, RenderLabel, Role, RoleAssign
+from pydrake.geometry import (
+    GeometryId, PerceptionProperties, RenderLabel, Role, RoleAssign, SceneGraph)
 from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
 from hrsf_drake import model_paths
@@ -142,6 +145,25 @@ def _region_or_throw(inspector, geometry_id: GeometryId) -> BodyRegion:
             f"mannequin geometry {name!r} is not a body part: its name must be one of "
             "body_regions.MANNEQUIN_PARTS")
     return region
+
+
+@dataclasses.dataclass
+class MannequinModel:
+    """A finalized plant holding only the mannequin, with its own SceneGraph: for ground truth
+    (forward kinematics and the shapes of the body parts) outside any Diagram."""
+
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    instance: ModelInstanceIndex
+
+
+def make_mannequin_model() -> MannequinModel:
+    scene_graph = SceneGraph()
+    plant = MultibodyPlant(0.0)
+    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    instance = add_mannequin(plant, scene_graph)
+    plant.Finalize()
+    return MannequinModel(plant, scene_graph, instance)
 
 
 def region_geometries(plant, scene_graph_inspector, model_instance: ModelInstanceIndex,

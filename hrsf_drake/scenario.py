@@ -50,7 +50,7 @@ class PathConfig:
 
     # Joint positions (rad) of the home pose, beside the engine block with the tool pointing down.
     home: list[float] = dataclasses.field(
-        default_factory=lambda: [-1.2, 0.2, 0.0, -1.5, 0.0, 1.3, 0.0])
+        default_factory=lambda: [-0.8, 0.3, 0.0, -1.4, 0.0, 1.4, 0.0])
     # Names of the screw frames of the cell model, in the order they are tightened.
     screws: list[str] = dataclasses.field(
         default_factory=lambda: ["screw_1", "screw_2", "screw_3"])
@@ -69,10 +69,208 @@ class PathConfig:
                 f"must be >= 0 s, got {self.dwell}")
 
 
+def _check_range(field: str, value: list[float], low: float, high: float, unit: str) -> None:
+    require(len(value) == 2, field, f"needs [min, max], got {value}")
+    require(all(math.isfinite(v) for v in value) and low <= value[0] <= value[1] <= high, field,
+            f"needs {low} <= min <= max <= {high} {unit}, got {value}")
+
+
+def _check_point(field: str, value: list[float]) -> None:
+    require(len(value) == 2 and all(math.isfinite(v) for v in value), field,
+            f"needs a finite [x, y] in m, got {value}")
+
+
+@dataclasses.dataclass
+class HumanConfig:
+    """The worker's scripted motion through the paper's three phases (see human_motion.py).
+
+    Ranges [min, max] are drawn uniformly per run from the run's seed; jitters are the half-width
+    (m) of a uniform square around a nominal point.
+    """
+
+    enabled: bool = True
+    # Coexistence: the worker starts far from the robot and walks to the engine block.
+    start: list[float] = dataclasses.field(default_factory=lambda: [5.0, -0.6])
+    start_jitter: float = 0.4
+    start_delay: list[float] = dataclasses.field(default_factory=lambda: [0.0, 1.0])
+    walking_speed: list[float] = dataclasses.field(default_factory=lambda: [0.9, 1.4])
+    # Collaboration: at the engine block's far side, facing the robot, reaching and bending.
+    work_spot: list[float] = dataclasses.field(default_factory=lambda: [1.30, 0.05])
+    work_jitter: float = 0.06
+    collaboration_time: list[float] = dataclasses.field(default_factory=lambda: [11.0, 14.0])
+    # Probability that the worker sits (on a stool) rather than stands at the block.
+    sitting_probability: float = 0.0
+    # Cooperation: the worker walks elsewhere in the shared workspace and works there.
+    cooperation_spot: list[float] = dataclasses.field(default_factory=lambda: [2.4, 1.4])
+    cooperation_jitter: float = 0.15
+    # Sample period (s) of the scripted joint trajectory.
+    sample_period: float = 0.02
+
+    def validate(self):
+        for name in ("start", "work_spot", "cooperation_spot"):
+            _check_point(name, getattr(self, name))
+        for name in ("start_jitter", "work_jitter", "cooperation_jitter"):
+            value = getattr(self, name)
+            require(math.isfinite(value) and 0 <= value <= 2, name,
+                    f"must be in [0, 2] m, got {value}")
+        _check_range("start_delay", self.start_delay, 0, 60, "s")
+        _check_range("walking_speed", self.walking_speed, 0.1, 2.5, "m/s")
+        _check_range("collaboration_time", self.collaboration_time, 0, 600, "s")
+        require(0 <= self.sitting_probability <= 1, "sitting_probability",
+                f"must be in [0, 1], got {self.sitting_probability}")
+        require(0.005 <= self.sample_period <= 0.1, "sample_period",
+                f"must be in [0.005, 0.1] s, got {self.sample_period}")
+
+
+@dataclasses.dataclass
+class TimeScalerConfig:
+    """The speed override on the planned path (systems/trajectory_time_scaler.py)."""
+
+    # Update period (s) of the path parameter s.
+    period: float = 0.001
+    # Bound on |s_ddot| (1/s^2): from full speed to standstill takes 1/a seconds.
+    max_path_acceleration: float = 5.0
+    # Grid step (s of path) of the precomputed speed table g(s).
+    speed_table_step: float = 0.002
+
+    def validate(self):
+        require(0 < self.period <= 0.01, "period", f"must be in (0, 0.01] s, got {self.period}")
+        require(_finite_positive(self.max_path_acceleration) and self.max_path_acceleration <= 100,
+                "max_path_acceleration", f"must be in (0, 100] 1/s^2, got "
+                f"{self.max_path_acceleration}")
+        require(0 < self.speed_table_step <= 0.05, "speed_table_step",
+                f"must be in (0, 0.05], got {self.speed_table_step}")
+
+
+@dataclasses.dataclass
+class SafetyConfig:
+    """Speed and separation monitoring and the speed limiter."""
+
+    # The robot's full Cartesian speed (m/s) with nobody inside S_p (ISO/TS 15066 example: 1.6).
+    full_speed: float = 1.6
+    # z_dot_max per body region: "paper", "iso", or a preset .json file (hrsf_drake/speed_presets).
+    speed_preset: str = "paper"
+    # Period (s) of the safety logic: the safety PLC samples the limiter at this cycle.
+    control_period: float = 0.004
+    # t_Adj (s): the safety PLC's and robot controller's delay from the cap to the robot.
+    plc_delay: float = 0.05
+    # T_r (s): latency of the measured robot state (the paper measured 3 ms over FRI).
+    robot_state_latency: float = 0.003
+    # Z_r per axis (m): the paper's forward-kinematics error against the manufacturer's model.
+    robot_uncertainty: list[float] = dataclasses.field(
+        default_factory=lambda: [0.008, 0.007, 0.011])
+    # T_s (s) in S_p. Negative: the time scaler's braking time from full speed (1/a); 0: the
+    # paper's assumption that the robot's reaction is instantaneous.
+    stopping_time: float = -1.0
+    # C (m) for the RGB-D methods; the paper neglects it (the depth error is in Z_d).
+    intrusion_distance: float = 0.0
+    # "cuboid" (the paper's hull P_q^R) or "capsules" (per-link, tighter).
+    hull: str = "cuboid"
+    hull_margin: float = 0.0
+
+    def validate(self):
+        require(_finite_positive(self.full_speed) and self.full_speed <= 1.6, "full_speed",
+                f"must be in (0, 1.6] m/s, got {self.full_speed}")
+        require(0 < self.control_period <= 0.05, "control_period",
+                f"must be in (0, 0.05] s, got {self.control_period}")
+        for name in ("plc_delay", "robot_state_latency", "intrusion_distance", "hull_margin"):
+            value = getattr(self, name)
+            require(math.isfinite(value) and 0 <= value <= 5, name,
+                    f"must be in [0, 5], got {value}")
+        require(math.isfinite(self.stopping_time) and self.stopping_time <= 5, "stopping_time",
+                f"must be <= 5 s (negative: derived), got {self.stopping_time}")
+        require(len(self.robot_uncertainty) == 3 and all(
+            math.isfinite(v) and v >= 0 for v in self.robot_uncertainty), "robot_uncertainty",
+            f"needs 3 values >= 0 m, got {self.robot_uncertainty}")
+        require(self.hull in ("cuboid", "capsules"), "hull",
+                f"must be 'cuboid' or 'capsules', got {self.hull!r}")
+        from hrsf_drake.speed_presets import PRESET_NAMES
+        require(self.speed_preset in PRESET_NAMES or self.speed_preset.endswith(".json"),
+                "speed_preset", f"must be one of {PRESET_NAMES} or a .json file, got "
+                f"{self.speed_preset!r}")
+
+
+@dataclasses.dataclass
+class PerceptionConfig:
+    """The perception methods as the oracle stands in for them (systems/oracle_perception.py)."""
+
+    # Camera frame rate (frames/s); the D435i's colour stream runs at 30 fps.
+    fps: float = 30.0
+    # Full field of view (deg) of the colour image the methods see (D435i RGB: 69.4 x 42.5).
+    fov_deg: list[float] = dataclasses.field(default_factory=lambda: [69.4, 42.5])
+    # Fractions of each method's per-axis error bound used as bias (per run) and noise (per frame).
+    bias_fraction: float = 0.5
+    noise_fraction: float = 0.5
+    dropout_probability: float = 0.0
+    # Spacing (m) of the ground-truth surface points on the mannequin.
+    surface_spacing: float = 0.04
+
+    def validate(self):
+        require(_finite_positive(self.fps) and self.fps <= 1000, "fps",
+                f"must be in (0, 1000], got {self.fps}")
+        require(len(self.fov_deg) == 2 and all(0 < v < 180 for v in self.fov_deg), "fov_deg",
+                f"needs [horizontal, vertical] in (0, 180) deg, got {self.fov_deg}")
+        for name in ("bias_fraction", "noise_fraction", "dropout_probability"):
+            value = getattr(self, name)
+            require(0 <= value <= 1, name, f"must be in [0, 1], got {value}")
+        require(0.005 <= self.surface_spacing <= 0.2, "surface_spacing",
+                f"must be in [0.005, 0.2] m, got {self.surface_spacing}")
+
+
+@dataclasses.dataclass
+class ScannerConfig:
+    """The laser-scanner baseline (SICK S30A / S3000-like; reference_numbers.md section 6)."""
+
+    angular_resolution_deg: float = 0.5
+    scan_angle_deg: float = 190.0
+    max_range: float = 5.5
+    # Scan cycle (s) and total response time T_S (s): 60 ms basic response, two samples.
+    scan_period: float = 0.03
+    response_time: float = 0.06
+    # Radius (m) of the hazardous area on the floor around the robot's base axis (its reach).
+    hazard_radius: float = 1.2
+
+    def validate(self):
+        require(0 < self.angular_resolution_deg <= 5, "angular_resolution_deg",
+                f"must be in (0, 5] deg, got {self.angular_resolution_deg}")
+        require(0 < self.scan_angle_deg <= 360, "scan_angle_deg",
+                f"must be in (0, 360] deg, got {self.scan_angle_deg}")
+        require(_finite_positive(self.max_range) and self.max_range <= 50, "max_range",
+                f"must be in (0, 50] m, got {self.max_range}")
+        require(0 < self.scan_period <= 1, "scan_period",
+                f"must be in (0, 1] s, got {self.scan_period}")
+        require(self.scan_period <= self.response_time <= 2, "response_time",
+                f"must be in [scan_period, 2] s, got {self.response_time}")
+        require(_finite_positive(self.hazard_radius), "hazard_radius",
+                f"must be > 0 m, got {self.hazard_radius}")
+
+
+@dataclasses.dataclass
+class MonitorConfig:
+    """The ground-truth SafetyMonitor beside the loop (systems/safety_monitor.py)."""
+
+    period: float = 0.01
+    # A speed above z_dot_max by more than this fraction counts (tracking ripple is not a fault).
+    speed_tolerance: float = 0.05
+    # Only robot-human pairs closer than this (m) are measured exactly (others are far anyway).
+    pair_distance: float = 3.0
+
+    def validate(self):
+        require(0 < self.period <= 0.1, "period", f"must be in (0, 0.1] s, got {self.period}")
+        require(0 <= self.speed_tolerance <= 0.5, "speed_tolerance",
+                f"must be in [0, 0.5], got {self.speed_tolerance}")
+        require(_finite_positive(self.pair_distance), "pair_distance",
+                f"must be > 0 m, got {self.pair_distance}")
+
+
 @dataclasses.dataclass
 class SimulationConfig:
     # Extra simulated time (s) after the path's end, so that the robot settles at home.
     settle_time: float = 0.5
+    # A run that has not finished its cycle by this simulated time (s) is stopped and reported.
+    max_time: float = 240.0
+    # Period (s) of the logs written per run.
+    log_period: float = 0.02
     # Wall-clock target: 0 runs as fast as possible.
     target_realtime_rate: float = 0.0
 
@@ -81,12 +279,21 @@ class SimulationConfig:
                 f"must be >= 0 s, got {self.settle_time}")
         require(math.isfinite(self.target_realtime_rate) and self.target_realtime_rate >= 0,
                 "target_realtime_rate", f"must be >= 0, got {self.target_realtime_rate}")
+        require(_finite_positive(self.max_time), "max_time", f"must be > 0 s, got {self.max_time}")
+        require(0 < self.log_period <= 1, "log_period",
+                f"must be in (0, 1] s, got {self.log_period}")
 
 
 @dataclasses.dataclass
 class Scenario:
     robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
     path: PathConfig = dataclasses.field(default_factory=PathConfig)
+    human: HumanConfig = dataclasses.field(default_factory=HumanConfig)
+    time_scaler: TimeScalerConfig = dataclasses.field(default_factory=TimeScalerConfig)
+    safety: SafetyConfig = dataclasses.field(default_factory=SafetyConfig)
+    perception: PerceptionConfig = dataclasses.field(default_factory=PerceptionConfig)
+    scanner: ScannerConfig = dataclasses.field(default_factory=ScannerConfig)
+    monitor: MonitorConfig = dataclasses.field(default_factory=MonitorConfig)
     simulation: SimulationConfig = dataclasses.field(default_factory=SimulationConfig)
 
 

@@ -14,6 +14,7 @@ Drake model code (MultibodyPlant, InverseKinematics, PiecewisePolynomial); no Di
 
 from __future__ import annotations
 
+import bisect
 import dataclasses
 
 import numpy as np
@@ -93,6 +94,49 @@ class ScrewingPath:
     @property
     def nominal_duration(self) -> float:
         return sum(self.segment_durations) + self.total_dwell
+
+    def geometric_path(self) -> "GeometricPath":
+        """The path q(s) without its dwells, s measured in seconds of the full-speed timing, with the
+        path parameters at which the robot dwells (and for how long)."""
+        s_knots = np.concatenate([[0.0], np.cumsum(self.segment_durations)])
+        samples = np.column_stack([w.q for w in self.waypoints])
+        q_of_s = PiecewisePolynomial.CubicHermite(s_knots, samples, np.zeros_like(samples))
+        dwells = tuple((float(s_knots[i]), w.dwell, w.name)
+                       for i, w in enumerate(self.waypoints) if w.dwell > 0)
+        names = tuple(w.name for w in self.waypoints)
+        return GeometricPath(q_of_s, dwells, tuple(float(s) for s in s_knots), names,
+                             samples.T.copy())
+
+
+@dataclasses.dataclass(frozen=True)
+class GeometricPath:
+    """q(s) on s in [0, s_end]; at s_k of each dwell the robot rests for the dwell's duration."""
+
+    q_of_s: PiecewisePolynomial
+    dwells: tuple[tuple[float, float, str], ...]  # (s_k, duration s, waypoint name)
+    knots: tuple[float, ...]  # s of every waypoint
+    names: tuple[str, ...]  # waypoint names
+    waypoints: np.ndarray  # (N, n) joint positions at the knots
+
+    @property
+    def s_end(self) -> float:
+        return self.knots[-1]
+
+    def evaluate(self, s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q(s), q'(s), q''(s) in closed form (the same cubic as `q_of_s`, with zero slopes at the
+        knots: q = q_i + dq h(u), h = 3u^2 - 2u^3, u = (s - s_i) / T_i), clamped to [0, s_end]."""
+        s = min(max(s, 0.0), self.s_end)
+        i = min(max(bisect.bisect_right(self.knots, s) - 1, 0), len(self.knots) - 2)
+        duration = self.knots[i + 1] - self.knots[i]
+        u = (s - self.knots[i]) / duration
+        dq = self.waypoints[i + 1] - self.waypoints[i]
+        q = self.waypoints[i] + dq * (u * u * (3.0 - 2.0 * u))
+        return (q, dq * (6.0 * u * (1.0 - u) / duration),
+                dq * ((6.0 - 12.0 * u) / duration ** 2))
+
+    def waypoint_index(self, s: float) -> int:
+        """The index of the last waypoint at or before s (the segment being travelled)."""
+        return int(np.searchsorted(self.knots, s + 1e-12, side="right") - 1)
 
 
 def segment_duration(q_from: np.ndarray, q_to: np.ndarray, velocity_limits: np.ndarray,

@@ -1,11 +1,35 @@
 # Named scenarios of the screwing study (sims/screwing.py --scenario_name NAME).
 # Every field has a default in hrsf_drake/scenario.py; a scenario names only what it changes.
 
-# The paper's screwing task with the defaults.
+# The paper's screwing task with the defaults: three screws, the worker walks in (coexistence),
+# works at the engine block (collaboration) and leaves for another spot (cooperation).
 default: {}
 
-# A shorter cycle for smoke tests: one screw, a short dwell.
+# The paper's assumptions: S_p without the robot's braking time (T_s = 0).
+paper:
+  safety:
+    stopping_time: 0.0
+
+# The ISO/TS 15066 formula speeds for the authored iiwa instead of the paper's measured table.
+iso_speeds:
+  safety:
+    speed_preset: iso
+
+# A worker who sits at the engine block.
+sitting:
+  human:
+    sitting_probability: 1.0
+
+# A short cycle for smoke tests (sims/screwing.py --quick): one screw, a short dwell, a worker who
+# starts near and stays briefly.
 quick:
   path:
+    home: [-0.3, 0.55, 0.3, -0.9, -0.2, 1.6, 0.0]
     screws: [screw_2]
-    dwell: 0.5
+    dwell: 1.0
+  human:
+    start: [3.2, -0.4]
+    start_delay: [0.0, 0.2]
+    collaboration_time: [3.0, 4.0]
+  simulation:
+    max_time: 60.0

@@ -1,70 +1,276 @@
-"""The screwing study, the project's main job.
+"""The screwing study, the project's main job: cycle time of the paper's screwing task per safety approach.
 
-For now (until the HRSF control loop lands) the iiwa drives through the screwing path on its own, with
-nobody in the cell, and the script prints the cycle time: from leaving home, above and onto each screw
-with a dwell, back home.
+For each approach (the HRSF with each of the four perception methods, here with ground-truth oracles
+that have the paper's latencies and errors; a safety laser scanner; no additional safety system) it
+runs N seeded repetitions of the cycle with the same seeded worker motions, and prints a table like
+the paper's Table "cycle": the mean and std of the cycle time, the reduction against the laser scanner
+and against no safety, and the ground-truth safety monitor's counts.
 
-    python sims/screwing.py                      # the default scenario
-    python sims/screwing.py --scenario_name quick
-    python sims/screwing.py --scenario_text '{path: {dwell: 2.0}}' --graphviz out/screwing.dot
+    python sims/screwing.py                                  # the default scenario, 3 repetitions
+    python sims/screwing.py --quick                          # a short check, under a minute
+    python sims/screwing.py --methods oracle_pose_estimation laser_scanner --repetitions 10
+    python sims/screwing.py --scenario_text '{safety: {speed_preset: iso}}' --out out/iso
+
+Writes to --out: summary.json, a CSV per run (runs/), plots of each approach's first run (plots/),
+and the Diagram's .dot (and .svg where Graphviz is installed).
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import dataclasses
+import json
+import math
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
 
 from hrsf_drake.config_loading import ConfigError
 from hrsf_drake.diagrams.graphviz import write_graphviz
-from hrsf_drake.diagrams.nominal_screwing import build_nominal_screwing_diagram
-from hrsf_drake.metrics import CycleTime, measure_cycle_time
+from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
+from hrsf_drake.diagrams.screwing_runs import (
+    ScrewingRun, limiting_region_name, phase_name, simulate_screwing)
+from hrsf_drake.safety_methods import (
+    DEFAULT_METHODS, SafetyKind, SafetyMethod, all_method_names, parse_method)
 from hrsf_drake.scenario import Scenario, load_scenario
-from hrsf_drake.screwing_path import PathPlanningError, plan_screwing_path
+from hrsf_drake.screwing_path import PathPlanningError
 
 DEFAULT_SCENARIO_FILE = Path(__file__).resolve().parent / "scenarios.yaml"
 DEFAULT_SCENARIO_NAME = "default"
+QUICK_SCENARIO_NAME = "quick"
+DEFAULT_REPETITIONS = 3
+DEFAULT_OUT = Path("out") / "screwing"
 
 
 @dataclasses.dataclass
-class RunResult:
-    cycle: CycleTime
-    nominal_duration: float  # s, the planned path's duration
-    max_tracking_error: float  # rad, the largest joint error against the nominal trajectory
-    realtime_factor: float  # simulated seconds per wall-clock second
-    graphviz_files: list[Path]
+class MethodSummary:
+    method: SafetyMethod
+    runs: list[ScrewingRun]
+
+    @property
+    def cycle_times(self) -> np.ndarray:
+        return np.array([r.cycle.duration if r.cycle and r.cycle.returned_home else np.nan
+                         for r in self.runs])
+
+    @property
+    def complete(self) -> bool:
+        return all(r.finished and r.cycle is not None and r.cycle.returned_home
+                   for r in self.runs)
+
+    @property
+    def mean(self) -> float:
+        return float(np.mean(self.cycle_times))
+
+    @property
+    def std(self) -> float:
+        times = self.cycle_times
+        return float(np.std(times, ddof=1)) if len(times) > 1 else 0.0
+
+    def totals(self) -> dict[str, float]:
+        result = {"violations": 0, "violation_time": 0.0, "contacts": 0, "unsafe_contacts": 0}
+        for run in self.runs:
+            for key, value in run.monitor.totals().items():
+                result[key] += value
+        return result
 
 
-def run(*, scenario: Scenario, graphviz: str | Path | None = None) -> RunResult:
-    """Plans the screwing path, simulates the iiwa following it and measures the cycle time."""
-    path = plan_screwing_path(scenario.path, scenario.robot)
-    parts = build_nominal_screwing_diagram(scenario, path)
-    files = write_graphviz(parts.diagram, graphviz) if graphviz else []
-    simulator = Simulator(parts.diagram)
-    plant = parts.robot.plant
-    plant_context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
-    plant.SetPositions(plant_context, parts.robot.model.iiwa, path.home)
-    simulator.set_target_realtime_rate(scenario.simulation.target_realtime_rate)
-    end_time = path.nominal_duration + scenario.simulation.settle_time
+@dataclasses.dataclass
+class StudyResult:
+    scenario_name: str
+    summaries: list[MethodSummary]
+    files: list[Path]
+    wall_time: float
+
+    def summary(self, name: str) -> MethodSummary | None:
+        return next((s for s in self.summaries if s.method.name == name), None)
+
+    def reduction(self, summary: MethodSummary, reference: str) -> float | None:
+        """(t_ref - t) / t_ref against another approach's mean cycle time, or None."""
+        ref = self.summary(reference)
+        if ref is None or ref is summary or not math.isfinite(ref.mean):
+            return None
+        return (ref.mean - summary.mean) / ref.mean
+
+
+class _Progress:
+    """A one-line progress bar on stderr."""
+
+    def __init__(self, total: int, enabled: bool):
+        self.total, self.done, self.enabled = total, 0, enabled
+        self.start = time.perf_counter()
+
+    def step(self, label: str):
+        if not self.enabled:
+            return
+        width = 30
+        filled = int(width * self.done / max(self.total, 1))
+        elapsed = time.perf_counter() - self.start
+        print(f"\r[{'#' * filled}{'.' * (width - filled)}] {self.done}/{self.total} "
+              f"{elapsed:5.0f} s  {label:<45}", end="", file=sys.stderr, flush=True)
+
+    def advance(self, label: str):
+        self.done += 1
+        self.step(label)
+        if self.enabled and self.done == self.total:
+            print(file=sys.stderr)
+
+
+def run(*, scenario: Scenario, methods: list[str] | tuple[str, ...] = DEFAULT_METHODS,
+        repetitions: int = DEFAULT_REPETITIONS, seed: int = 0, out: str | Path | None = None,
+        graphviz: str | Path | None = None, scenario_name: str = "",
+        progress: bool = False) -> StudyResult:
+    """Runs every method `repetitions` times (seeds seed, seed + 1, ...: the same workers for every
+    method) and writes the outputs to `out` (nothing is written when it is None)."""
+    if repetitions < 1:
+        raise ValueError(f"repetitions must be >= 1, got {repetitions}")
+    parsed = [parse_method(name) for name in methods]
+    if not parsed:
+        raise ValueError("no methods to run")
     start = time.perf_counter()
-    simulator.AdvanceTo(end_time)
-    wall = time.perf_counter() - start
-    log = parts.state_log.FindLog(simulator.get_context())
-    times, q = log.sample_times(), log.data()[:7]
-    trajectory = path.nominal_trajectory()
-    q_nominal = np.column_stack([trajectory.value(min(t, trajectory.end_time())).ravel()
-                                 for t in times])
-    return RunResult(
-        cycle=measure_cycle_time(times, q, path.home),
-        nominal_duration=path.nominal_duration,
-        max_tracking_error=float(np.max(np.abs(q - q_nominal))),
-        realtime_factor=end_time / wall,
-        graphviz_files=files)
+    setup = prepare_study(scenario)
+    files: list[Path] = []
+    out = Path(out) if out is not None else None
+    if graphviz:
+        files += write_graphviz(build_hrsf_screwing_diagram(setup, parsed[0], seed).diagram,
+                                graphviz)
+    bar = _Progress(len(parsed) * repetitions, progress)
+    summaries = []
+    for method in parsed:
+        runs = []
+        for k in range(repetitions):
+            bar.step(f"{method.name} seed {seed + k}")
+            runs.append(simulate_screwing(setup, method, seed + k))
+            bar.advance(f"{method.name} seed {seed + k}")
+        summaries.append(MethodSummary(method, runs))
+    result = StudyResult(scenario_name, summaries, files, time.perf_counter() - start)
+    if out is not None:
+        files += write_outputs(result, setup, out, seed)
+    return result
+
+
+def write_outputs(result: StudyResult, setup, out: Path, seed: int) -> list[Path]:
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    for summary in result.summaries:
+        for run_ in summary.runs:
+            files.append(_write_csv(run_, out / "runs" / f"{run_.method.name}_seed{run_.seed}.csv"))
+        files.append(_plot(summary.runs[0], out / "plots" / f"{summary.method.name}.png"))
+    files += write_graphviz(build_hrsf_screwing_diagram(
+        setup, result.summaries[0].method, seed).diagram, out / "diagram.dot")
+    summary_file = out / "summary.json"
+    summary_file.write_text(json.dumps(summary_json(result, setup), indent=2))
+    files.append(summary_file)
+    return files
+
+
+def _write_csv(run_: ScrewingRun, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    columns = run_.table()
+    names = list(columns)
+    names.insert(names.index("limiting_slot"), "limiting_region")
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow([n for n in names if n != "limiting_slot"])
+        for i in range(len(columns["time"])):
+            row = []
+            for name in names:
+                if name == "limiting_slot":
+                    continue
+                if name == "limiting_region":
+                    row.append(limiting_region_name(columns["limiting_slot"][i]))
+                elif name == "phase":
+                    row.append(phase_name(columns["phase"][i]))
+                else:
+                    row.append(f"{columns[name][i]:.6g}")
+            writer.writerow(row)
+    return path
+
+
+def _plot(run_: ScrewingRun, path: Path) -> Path:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    columns = run_.table()
+    t = columns["time"]
+    fig, axes = plt.subplots(1, 4, figsize=(20, 4.2))
+    for i in range(7):
+        axes[0].plot(t, np.degrees(columns[f"q{i + 1}"]), label=f"$q_{i + 1}$")
+        axes[1].plot(t, np.degrees(columns[f"q{i + 1}d"]), label=rf"$\dot q_{i + 1}$")
+    axes[0].set(xlabel="Time [s]", ylabel="Robot Joint Angle [°]", title="a)")
+    axes[1].set(xlabel="Time [s]", ylabel="Robot Joint Velocity [°/s]", title="b)")
+    axes[2].plot(t, columns["separation_distance"], label="perceived, to the hull")
+    axes[2].plot(t, columns["true_separation"], label="true, to the robot", alpha=0.7)
+    if run_.protective_distance is not None:
+        axes[2].axhline(run_.protective_distance, color="k", ls="--", label="$S_p$")
+    axes[2].set(xlabel="Time [s]", ylabel="Separation Distance [m]", title="c)")
+    axes[3].plot(t, columns["speed_cap"], label="speed cap")
+    axes[3].plot(t, columns["robot_speed"], label="robot speed (largest point)", alpha=0.8)
+    axes[3].set(xlabel="Time [s]", ylabel="Cartesian speed [m/s]", title="d)")
+    for ax in axes:
+        ax.grid(True, ls="--", alpha=0.4)
+        ax.legend(fontsize=7, ncol=2)
+    fig.suptitle(f"{run_.method.title}, seed {run_.seed}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
+    return path
+
+
+def summary_json(result: StudyResult, setup) -> dict:
+    scenario = setup.scenario
+    methods = []
+    for s in result.summaries:
+        methods.append({
+            "method": s.method.name, "title": s.method.title,
+            "cycle_time_mean_s": s.mean, "cycle_time_std_s": s.std,
+            "cycle_times_s": s.cycle_times.tolist(), "complete": s.complete,
+            "reduction_vs_laser_scanner": result.reduction(s, SafetyKind.SCANNER.value),
+            "reduction_vs_no_safety": result.reduction(s, SafetyKind.NONE.value),
+            "safety_monitor": s.totals(),
+            "timing_s": dataclasses.asdict(s.runs[0].timing),
+            "protective_distance_m": s.runs[0].protective_distance,
+            "runs": [{"seed": r.seed, "cycle_time_s": r.cycle.duration if r.cycle else None,
+                      "returned_home": bool(r.cycle and r.cycle.returned_home),
+                      "finished": r.finished, "simulated_time_s": r.simulated_time,
+                      "wall_time_s": r.wall_time, "realtime_factor": r.realtime_factor,
+                      "monitor": {k: dataclasses.asdict(v) for k, v in r.monitor.counts.items()}}
+                     for r in s.runs]})
+    return {"scenario": result.scenario_name, "speed_preset": setup.preset.to_json(),
+            "full_speed_m_per_s": scenario.safety.full_speed,
+            "nominal_path_duration_s": setup.path.nominal_duration,
+            "stopping_time_s": setup.stopping_time, "wall_time_s": result.wall_time,
+            "methods": methods}
+
+
+def format_table(result: StudyResult, repetitions: int) -> str:
+    lines = [f"Screwing cycle time, {repetitions} repetition(s) per method (scenario "
+             f"{result.scenario_name!r})", ""]
+    header = (f"{'Method':<42}{'t_cycle [s]':>17}{'vs laser':>10}{'vs none':>10}"
+              f"{'S_p [m]':>9}{'t_lat [ms]':>11}{'violations':>12}{'contacts (unsafe)':>19}")
+    lines += [header, "-" * len(header)]
+    for s in result.summaries:
+        def pct(value):
+            return f"{100 * value:+.1f} %" if value is not None else "—"
+        s_p = s.runs[0].protective_distance
+        totals = s.totals()
+        cycle = (f"{s.mean:7.2f} ± {s.std:5.2f}" if s.complete else "incomplete")
+        lines.append(
+            f"{s.method.title:<42}{cycle:>17}"
+            f"{pct(result.reduction(s, SafetyKind.SCANNER.value)):>10}"
+            f"{pct(result.reduction(s, SafetyKind.NONE.value)):>10}"
+            f"{(f'{s_p:.2f}' if s_p is not None else '—'):>9}"
+            f"{1000 * s.runs[0].timing.reaction_latency:>11.0f}"
+            f"{totals['violations']:>12}"
+            f"{totals['contacts']:>12} ({totals['unsafe_contacts']})")
+    lines += ["", "vs laser / vs none: cycle-time reduction against the laser scanner and against no "
+              "additional safety system.", "violations and contacts: the ground-truth safety "
+              "monitor's counts, summed over the runs (unsafe: contact faster than z_dot_max)."]
+    return "\n".join(lines)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -72,31 +278,43 @@ def main(argv: list[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scenario_file", default=str(DEFAULT_SCENARIO_FILE),
                         help="YAML file of named scenarios (default: %(default)s)")
-    parser.add_argument("--scenario_name", default=DEFAULT_SCENARIO_NAME,
-                        help="scenario in the file (default: %(default)s)")
+    parser.add_argument("--scenario_name", default=None,
+                        help=f"scenario in the file (default: {DEFAULT_SCENARIO_NAME!r}, "
+                             f"{QUICK_SCENARIO_NAME!r} with --quick)")
     parser.add_argument("--scenario_text", default="",
-                        help="YAML applied on top of the named scenario, e.g. '{path: {dwell: 2}}'")
+                        help="YAML applied on top of the named scenario")
     parser.add_argument("--graphviz", metavar="FILE",
-                        help="write the Diagram's .dot here (and .svg when `dot` is installed)")
+                        help="write the first method's Diagram as .dot (and .svg) here")
+    parser.add_argument("--methods", nargs="+", default=list(DEFAULT_METHODS),
+                        metavar="METHOD", help=f"approaches to run, of {list(all_method_names())}")
+    parser.add_argument("--repetitions", type=int, default=None,
+                        help=f"runs per method (default {DEFAULT_REPETITIONS}, 1 with --quick)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first repetition")
+    parser.add_argument("--quick", action="store_true",
+                        help="the quick scenario and one repetition: a check in under a minute")
+    parser.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (%(default)s)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
+    name = args.scenario_name or (QUICK_SCENARIO_NAME if args.quick else DEFAULT_SCENARIO_NAME)
+    repetitions = args.repetitions or (1 if args.quick else DEFAULT_REPETITIONS)
     try:
-        scenario = load_scenario(filename=args.scenario_file, scenario_name=args.scenario_name,
+        for method in args.methods:
+            parse_method(method)
+        scenario = load_scenario(filename=args.scenario_file, scenario_name=name,
                                  scenario_text=args.scenario_text)
-        result = run(scenario=scenario, graphviz=args.graphviz)
-    except (ConfigError, PathPlanningError) as e:
+        result = run(scenario=scenario, methods=args.methods, repetitions=repetitions,
+                     seed=args.seed, out=args.out, graphviz=args.graphviz, scenario_name=name,
+                     progress=not args.no_progress)
+    except (ConfigError, PathPlanningError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    cycle = result.cycle
-    print(f"scenario {args.scenario_name!r}: iiwa alone (no worker, no safety system)")
-    print(f"cycle time {cycle.duration:.2f} s (left home at {cycle.start:.2f} s, back at "
-          f"{cycle.end:.2f} s); planned {result.nominal_duration:.2f} s")
-    if not cycle.returned_home:
-        print("warning: the robot did not return home before the simulation ended")
-    print(f"largest joint tracking error {result.max_tracking_error:.2e} rad; "
-          f"real-time factor {result.realtime_factor:.1f}")
-    for f in result.graphviz_files:
-        print(f"wrote {f}")
-    return 0 if cycle.returned_home else 1
+    print(format_table(result, repetitions))
+    print(f"\n{len(result.files)} files written under {args.out} in {result.wall_time:.0f} s")
+    incomplete = [s.method.name for s in result.summaries if not s.complete]
+    if incomplete:
+        print(f"warning: runs that did not complete their cycle: {incomplete}", file=sys.stderr)
+        return 1
+    return 0
 
 
 if __name__ == "__main__":

@@ -1,35 +1,95 @@
-"""sims/screwing.py runs, in its quick scenario, from `run()` and from the command line."""
+"""sims/screwing.py: the main job, in its --quick mode, its outputs, and its errors."""
 
+import csv
+import io
+import json
 import shutil
 import subprocess
 import sys
-from pathlib import Path
+from contextlib import redirect_stdout
 
 import pytest
 
 from conftest import ROOT, load_sim
+from hrsf_drake.diagrams.hrsf_screwing import prepare_study
+from hrsf_drake.diagrams.nominal_screwing import build_nominal_screwing_diagram
+from hrsf_drake.metrics import measure_cycle_time
+from hrsf_drake.safety_methods import DEFAULT_METHODS
 from hrsf_drake.scenario import load_scenario
 
 SCENARIOS = ROOT / "sims" / "scenarios.yaml"
+PAPER_COLUMNS = ["time"] + [f"q{i}" for i in range(1, 8)] + [f"q{i}d" for i in range(1, 8)] + [
+    "separation_distance"]
 
 
-def test_run_quick_scenario_measures_the_cycle(tmp_path):
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("screwing")
     screwing = load_sim("screwing")
-    scenario = load_scenario(filename=SCENARIOS, scenario_name="quick")
-    result = screwing.run(scenario=scenario, graphviz=tmp_path / "diagram.dot")
-    assert result.cycle.returned_home
-    # The measured cycle matches the planned one to within the controller's settling.
-    assert result.cycle.duration == pytest.approx(result.nominal_duration, abs=0.1)
-    assert result.max_tracking_error < 2e-3
-    assert (tmp_path / "diagram.dot").read_text().startswith("digraph")
+    stdout = io.StringIO()
+    with redirect_stdout(stdout):
+        code = screwing.main(["--quick", "--out", str(out), "--no-progress"])
+    return code, stdout.getvalue(), out
+
+
+def test_quick_run_prints_the_cycle_table(quick_run):
+    code, text, _ = quick_run
+    assert code == 0, text
+    for title in ("Human Body Recognition", "Human Body Segmentation", "Human Pose Estimation",
+                  "Human Body Part Segmentation", "Laser Scanner", "No Additional Safety System"):
+        assert title in text
+    assert "vs laser" in text and "violations" in text
+
+
+def test_quick_run_writes_summary_csvs_plots_and_the_diagram(quick_run):
+    _, _, out = quick_run
+    summary = json.loads((out / "summary.json").read_text())
+    assert [m["method"] for m in summary["methods"]] == list(DEFAULT_METHODS)
+    times = {m["method"]: m["cycle_time_mean_s"] for m in summary["methods"]}
+    # No safety system runs the whole path at the most restrictive speed: the slowest.
+    assert times["no_safety"] == max(times.values())
+    for method in summary["methods"]:
+        assert method["complete"]
+        assert method["safety_monitor"]["violations"] == 0
+        assert method["safety_monitor"]["unsafe_contacts"] == 0
+        run_csv = out / "runs" / f"{method['method']}_seed0.csv"
+        with run_csv.open() as f:
+            rows = list(csv.DictReader(f))
+        assert list(rows[0])[:len(PAPER_COLUMNS)] == PAPER_COLUMNS
+        assert {"speed_cap", "limiting_region", "phase"} <= set(rows[0])
+        assert {r["phase"] for r in rows} >= {"coexistence", "collaboration"}
+        assert (out / "plots" / f"{method['method']}.png").stat().st_size > 10_000
+    assert (out / "diagram.dot").read_text().startswith("digraph")
     if shutil.which("dot"):
-        assert (tmp_path / "diagram.svg").is_file()
+        assert (out / "diagram.svg").is_file()
 
 
-def test_command_line_reports_bad_scenarios():
-    proc = subprocess.run(
-        [sys.executable, str(ROOT / "sims" / "screwing.py"), "--scenario_name", "quick",
-         "--scenario_text", "{path: {dwel: 1}}"],
-        capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2
-    assert "path.dwel: unknown field" in proc.stderr
+def test_nominal_diagram_follows_the_planned_timing():
+    """The first Diagram (no worker, no safety logic) still tracks the nominal trajectory."""
+    from pydrake.systems.analysis import Simulator
+    import numpy as np
+    scenario = load_scenario(filename=SCENARIOS, scenario_name="quick")
+    setup = prepare_study(scenario)
+    parts = build_nominal_screwing_diagram(scenario, setup.path)
+    simulator = Simulator(parts.diagram)
+    context = simulator.get_mutable_context()
+    plant = parts.robot.plant
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), parts.robot.model.iiwa,
+                       setup.path.home)
+    simulator.AdvanceTo(setup.path.nominal_duration + 0.5)
+    log = parts.state_log.FindLog(context)
+    cycle = measure_cycle_time(log.sample_times(), log.data()[:7], setup.path.home)
+    assert cycle.returned_home
+    assert cycle.duration == pytest.approx(setup.path.nominal_duration, abs=0.1)
+
+
+def test_command_line_reports_bad_input():
+    script = str(ROOT / "sims" / "screwing.py")
+    for args, message in (
+            (["--quick", "--scenario_text", "{path: {dwel: 1}}"], "path.dwel: unknown field"),
+            (["--quick", "--methods", "telepathy"], "unknown safety method 'telepathy'"),
+            (["--scenario_name", "nope"], "no scenario named 'nope'")):
+        proc = subprocess.run([sys.executable, script, *args], capture_output=True, text=True,
+                              timeout=120)
+        assert proc.returncode == 2, proc.stderr
+        assert message in proc.stderr

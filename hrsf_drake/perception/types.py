@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import functools
 import math
 
 import numpy as np
@@ -41,8 +42,15 @@ class BodyPoint:
     confidence: float  # in [0, 1]
     capture_time: float  # s, simulation time at which the image was captured
 
+    def __deepcopy__(self, memo):
+        return self  # immutable
+
     def problem(self) -> str | None:
         """Why this point must not be trusted, or None if it is plausible."""
+        return self._problem
+
+    @functools.cached_property
+    def _problem(self) -> str | None:
         p = np.asarray(self.p_W, dtype=float)
         if p.shape != (3,) or not np.all(np.isfinite(p)):
             return f"non-finite position {p.tolist()}"
@@ -68,8 +76,15 @@ class PerceptionOutput:
     # Measured or configured durations (s) of the pipeline's stages: t_cap, t_alg, t_3d.
     timings: tuple[tuple[str, float], ...] = ()
 
+    def __deepcopy__(self, memo):
+        return self  # immutable: Drake's copies of a Context share it
+
     def problem(self) -> str | None:
-        """Why this frame must not be trusted, or None."""
+        """Why this frame must not be trusted, or None (computed once per frame)."""
+        return self._problem
+
+    @functools.cached_property
+    def _problem(self) -> str | None:
         if self.status is PerceptionStatus.FAILED:
             return f"perception failed: {self.message or 'no reason given'}"
         if self.status is PerceptionStatus.NO_PERSON and self.points:

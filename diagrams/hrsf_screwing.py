@@ -1,0 +1,345 @@
+"""The HRSF screwing Diagram: the robot, the worker, a safety approach, and the monitors beside it.
+
+    HumanMotion ──q_human──▶ MultibodyPositionToGeometryPose ──▶ SceneGraph ◀── plant (iiwa + cell)
+         │                                                           │              │ state
+         │                            ┌──────── robot_state_delay (T_r) ◀───────────┤
+         │                            ▼                                             │
+         ├────────────▶ perception ◀── ProtectiveHull                                │
+         │                 │ body points   │ hull                                    │
+         │                 ▼               ▼                                         │
+         │              SeparationMonitor ──violation──▶ VelocityLimiter             │
+         │                                                   │ speed_cap             │
+         └─▶ LaserScanner (baseline, instead) ──────────────▶┤                       │
+                                          no_safety: constant▶┤                      │
+                                                              ▼                      │
+                               plc_delay (t_Adj) ──▶ TrajectoryTimeScaler ──▶ iiwa_controller
+    SafetyMonitor (query_object, true robot state), loggers: beside the loop, never feeding it.
+
+One builder for every safety approach, so that each runs in the same Diagram and scenario.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from pydrake.geometry import (
+    CollisionFilterDeclaration, GeometrySet, Role, SceneGraph)
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import (
+    ConstantVectorSource, Demultiplexer, DiscreteTimeDelay, LogVectorOutput, VectorLogSink)
+from pydrake.systems.rendering import MultibodyPositionToGeometryPose
+
+from hrsf_drake.cell_model import RobotModel, make_robot_model
+from hrsf_drake.human_motion import make_human_script
+from hrsf_drake.laser_scanner import (
+    bounding_radius, cell_scanner_geometry, protective_field_distance)
+from hrsf_drake.mannequin import (
+    MannequinModel, add_mannequin, make_mannequin_model, region_geometries)
+from hrsf_drake.path_speed import PathSpeedTable, RobotKinematics, path_speed_table
+from hrsf_drake.perception.methods import PAPER_PRESETS, MethodPreset
+from hrsf_drake.robot_geometry import RobotSpheres, robot_bounding_spheres
+from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
+from hrsf_drake.scenario import Scenario
+from hrsf_drake.screwing_path import GeometricPath, ScrewingPath, plan_screwing_path
+from hrsf_drake.speed_presets import SpeedPreset, preset_by_name
+from hrsf_drake.diagrams.robot_station import (
+    JointController, RobotPlant, add_joint_controller, add_robot_plant)
+from hrsf_drake.systems.human_motion import HumanMotion, mannequin_position_order
+from hrsf_drake.systems.laser_scanner import LaserScanner
+from hrsf_drake.systems.oracle_perception import CameraView, OracleErrorModel, OraclePerception
+from hrsf_drake.systems.protective_hull import ProtectiveHull
+from hrsf_drake.systems.safety_monitor import DangerModel, SafetyMonitor
+from hrsf_drake.systems.separation_monitor import SeparationMonitor, SsmParameters
+from hrsf_drake.systems.trajectory_time_scaler import TrajectoryTimeScaler
+from hrsf_drake.systems.velocity_limiter import VelocityLimiter
+
+
+@dataclasses.dataclass
+class StudySetup:
+    """Everything the runs of one scenario share, computed once."""
+
+    scenario: Scenario
+    path: ScrewingPath
+    geometric_path: GeometricPath
+    speed_table: PathSpeedTable
+    robot_model: RobotModel
+    spheres: RobotSpheres
+    mannequin: MannequinModel
+    preset: SpeedPreset
+    X_WC: RigidTransform
+    braking_time: float  # s, the time scaler's longest slow-down (1 / max path acceleration)
+
+    @property
+    def stopping_time(self) -> float:
+        """T_s in S_p: configured, or the braking time when the scenario says so (negative)."""
+        configured = self.scenario.safety.stopping_time
+        return self.braking_time if configured < 0 else configured
+
+
+def prepare_study(scenario: Scenario) -> StudySetup:
+    path = plan_screwing_path(scenario.path, scenario.robot)
+    geometric = path.geometric_path()
+    robot_model = make_robot_model()
+    spheres = robot_bounding_spheres(robot_model.plant, robot_model.scene_graph.model_inspector(),
+                                     robot_model.model.iiwa)
+    table = path_speed_table(robot_model.plant, RobotKinematics(robot_model.plant, spheres),
+                             geometric, step=scenario.time_scaler.speed_table_step)
+    context = robot_model.plant.CreateDefaultContext()
+    X_WC = robot_model.plant.GetFrameByName("camera_mount").CalcPoseInWorld(context)
+    return StudySetup(
+        scenario=scenario, path=path, geometric_path=geometric, speed_table=table,
+        robot_model=robot_model, spheres=spheres, mannequin=make_mannequin_model(),
+        preset=preset_by_name(scenario.safety.speed_preset), X_WC=X_WC,
+        braking_time=1.0 / scenario.time_scaler.max_path_acceleration)
+
+
+@dataclasses.dataclass(frozen=True)
+class Timing:
+    """The latency chain of a safety approach (s), and what S_p and the monitor take from it."""
+
+    sensing_latency: float  # worst case from an event to the sensor's output
+    staleness_budget: float  # the oldest output the limiter accepts (perception only)
+    reaction_latency: float  # sensing + safety PLC (t_Adj) + sampling: the latency in S_h
+    stopping_time: float  # T_s
+
+    @property
+    def reaction_time(self) -> float:
+        return self.reaction_latency + self.stopping_time
+
+
+@dataclasses.dataclass
+class HrsfScrewingDiagram:
+    diagram: Diagram
+    method: SafetyMethod
+    seed: int
+    robot: RobotPlant
+    control: JointController
+    human_plant: MultibodyPlant
+    human_motion: HumanMotion
+    scaler: TrajectoryTimeScaler
+    safety_monitor: SafetyMonitor
+    timing: Timing
+    ssm_parameters: SsmParameters | None
+    logs: dict[str, VectorLogSink]
+    systems: dict[str, object]
+
+
+def _human_geometry_filter(scene_graph: SceneGraph, human_plant: MultibodyPlant, instance):
+    """The kinematic worker is seen by cameras and monitors but never touches the robot plant's
+    contact solver: its geometry is filtered against everything."""
+    inspector = scene_graph.model_inspector()
+    human_ids = []
+    for body_index in human_plant.GetBodyIndices(instance):
+        frame_id = human_plant.GetBodyFrameIdIfExists(body_index)
+        if frame_id is not None:
+            human_ids += inspector.GetGeometries(frame_id, Role.kProximity)
+    everything = GeometrySet(inspector.GetAllGeometryIds())
+    scene_graph.collision_filter_manager().Apply(
+        CollisionFilterDeclaration().ExcludeBetween(GeometrySet(human_ids), everything)
+        .ExcludeWithin(GeometrySet(human_ids)))
+    return human_ids
+
+
+def method_preset(method: SafetyMethod) -> MethodPreset:
+    return PAPER_PRESETS[method.perception]
+
+
+def oracle_processing_time(preset: MethodPreset, scenario: Scenario) -> float:
+    """The oracle's per-frame latency P chosen so that its worst case (the next frame it takes, about
+    P later, then P) plus t_Adj matches the preset's t_Lat-Max: P = (t_Lat-Max - t_Adj) / 2."""
+    return max(0.0, 0.5 * (preset.max_latency - scenario.safety.plc_delay))
+
+
+def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: int, *,
+                                bypass_limiter: bool = False) -> HrsfScrewingDiagram:
+    """The screwing Diagram for one safety approach and one seeded worker.
+
+    `bypass_limiter` feeds the robot its full speed whatever the safety logic says (the safety
+    logic still runs and is logged): for showing that the SafetyMonitor catches what it must.
+    """
+    scenario = setup.scenario
+    safety = scenario.safety
+    builder = DiagramBuilder()
+    robot = add_robot_plant(builder, scenario.robot)
+    scene_graph = robot.scene_graph
+    human_plant = MultibodyPlant(0.0)
+    human_plant.set_name("human_plant")
+    human_plant.RegisterAsSourceForSceneGraph(scene_graph)
+    human = add_mannequin(human_plant, scene_graph)
+    human_plant.Finalize()
+    robot.plant.Finalize()
+    human_ids = _human_geometry_filter(scene_graph, human_plant, human)
+    control = add_joint_controller(builder, robot, scenario.robot)
+
+    # The worker.
+    script = make_human_script(scenario.human, seed) if scenario.human.enabled else None
+    if script is None:
+        raise ValueError("human.enabled: the HRSF screwing study needs the worker")
+    human_motion = builder.AddNamedSystem(
+        "human_motion", HumanMotion(script, mannequin_position_order(human_plant, human),
+                                    period=scenario.human.sample_period))
+    to_pose = builder.AddNamedSystem("human_geometry_pose",
+                                     MultibodyPositionToGeometryPose(human_plant))
+    builder.Connect(human_motion.GetOutputPort("human_position"), to_pose.get_input_port())
+    builder.Connect(to_pose.get_output_port(),
+                    scene_graph.get_source_pose_port(human_plant.get_source_id()))
+
+    # The robot's path.
+    scaler = builder.AddNamedSystem("time_scaler", TrajectoryTimeScaler(
+        setup.geometric_path, setup.speed_table, period=scenario.time_scaler.period,
+        max_path_acceleration=scenario.time_scaler.max_path_acceleration))
+    builder.Connect(scaler.GetOutputPort("desired_state"),
+                    control.controller.get_input_port_desired_state())
+    builder.Connect(scaler.GetOutputPort("desired_acceleration"),
+                    control.controller.get_input_port_desired_acceleration())
+
+    # The robot's measured state (T_r) and its protective hull.
+    period = safety.control_period
+    n = robot.plant.num_positions(robot.model.iiwa)
+    state_period = scenario.robot.time_step
+    state_delay = builder.AddNamedSystem("robot_state_delay", DiscreteTimeDelay(
+        state_period, max(1, int(round(safety.robot_state_latency / state_period))), 2 * n))
+    builder.Connect(robot.plant.get_state_output_port(robot.model.iiwa),
+                    state_delay.get_input_port())
+    split = builder.AddNamedSystem("robot_state_split", Demultiplexer([n, n]))
+    builder.Connect(state_delay.get_output_port(), split.get_input_port())
+    hull = builder.AddNamedSystem("protective_hull", ProtectiveHull(
+        setup.robot_model, setup.spheres, margin=safety.hull_margin))
+    builder.Connect(split.get_output_port(0), hull.get_input_port())
+
+    systems: dict[str, object] = {"hull": hull}
+    logs: dict[str, VectorLogSink] = {}
+    log_period = scenario.simulation.log_period
+    restrictive = setup.preset.most_restrictive
+    stopping = setup.stopping_time
+    ssm_parameters = None
+    if method.kind is SafetyKind.ORACLE:
+        preset = method_preset(method)
+        fov = np.radians(scenario.perception.fov_deg)
+        perception = builder.AddNamedSystem("perception", OraclePerception(
+            method=method.perception, mannequin=setup.mannequin,
+            camera=CameraView(setup.X_WC, fov[0], fov[1]),
+            frame_period=1.0 / scenario.perception.fps,
+            processing_time=oracle_processing_time(preset, scenario),
+            error=OracleErrorModel(preset.error_bound, scenario.perception.bias_fraction,
+                                   scenario.perception.noise_fraction,
+                                   scenario.perception.dropout_probability),
+            seed=seed, surface_spacing=scenario.perception.surface_spacing))
+        builder.Connect(human_motion.GetOutputPort("human_position"),
+                        perception.GetInputPort("human_position"))
+        builder.Connect(hull.GetOutputPort("hull"), perception.GetInputPort("hull"))
+        sensing = perception.worst_case_latency()
+        budget = sensing + period
+        timing = Timing(sensing, budget, budget + safety.plc_delay + period, stopping)
+        ssm_parameters = SsmParameters(
+            latency=timing.reaction_latency, stopping_time=stopping,
+            robot_latency=safety.robot_state_latency, robot_speed=safety.full_speed,
+            intrusion=safety.intrusion_distance, human_uncertainty=preset.error_bound,
+            robot_uncertainty=tuple(safety.robot_uncertainty))
+        monitor = builder.AddNamedSystem("separation_monitor", SeparationMonitor(
+            ssm_parameters, hull_type=safety.hull))
+        builder.Connect(perception.GetOutputPort("body_points"),
+                        monitor.GetInputPort("body_points"))
+        builder.Connect(hull.GetOutputPort("hull"), monitor.GetInputPort("hull"))
+        builder.Connect(hull.GetOutputPort("capsules"), monitor.GetInputPort("capsules"))
+        limiter = builder.AddNamedSystem("velocity_limiter", VelocityLimiter(
+            setup.preset, full_speed=safety.full_speed, max_age=budget))
+        builder.Connect(perception.GetOutputPort("body_points"),
+                        limiter.GetInputPort("body_points"))
+        builder.Connect(monitor.GetOutputPort("violation"), limiter.GetInputPort("violation"))
+        cap_port = limiter.GetOutputPort("speed_cap")
+        systems.update(perception=perception, separation_monitor=monitor, limiter=limiter)
+        for name, port in (("limiting_slot", limiter.GetOutputPort("limiting_slot")),
+                           ("fail_safe", limiter.GetOutputPort("fail_safe")),
+                           ("min_separation", monitor.GetOutputPort("min_separation")),
+                           ("separation", monitor.GetOutputPort("separation")),
+                           ("protective_distance", monitor.GetOutputPort("protective_distance"))):
+            logs[name] = LogVectorOutput(port, builder, log_period)
+    elif method.kind is SafetyKind.SCANNER:
+        config = scenario.scanner
+        robot_reaction = safety.plc_delay + period + stopping
+        field_distance = protective_field_distance(
+            robot_reaction_time=robot_reaction, response_time=config.response_time,
+            height=setup.robot_model.plant.GetFrameByName("laser_scanner").CalcPoseInWorld(
+                setup.robot_model.plant.CreateDefaultContext()).translation()[2])
+        geometry = cell_scanner_geometry(
+            setup.robot_model, scan_angle=math.radians(config.scan_angle_deg),
+            angular_resolution=math.radians(config.angular_resolution_deg),
+            max_range=config.max_range, hazard_radius=config.hazard_radius,
+            field_distance=field_distance)
+        scanner = builder.AddNamedSystem("laser_scanner", LaserScanner(
+            geometry, setup.mannequin, scan_period=config.scan_period,
+            response_time=config.response_time, full_speed=safety.full_speed,
+            restrictive_speed=restrictive))
+        builder.Connect(human_motion.GetOutputPort("human_position"), scanner.get_input_port())
+        cap_port = scanner.GetOutputPort("speed_cap")
+        timing = Timing(config.response_time, math.inf,
+                        config.response_time + safety.plc_delay + period, stopping)
+        systems.update(scanner=scanner, scanner_geometry=geometry)
+        logs["intrusion"] = LogVectorOutput(scanner.GetOutputPort("intrusion"), builder,
+                                            log_period)
+    else:
+        source = builder.AddNamedSystem("most_restrictive_speed",
+                                        ConstantVectorSource([restrictive]))
+        cap_port = source.get_output_port()
+        timing = Timing(0.0, math.inf, safety.plc_delay + period, stopping)
+
+    plc_steps = max(0, int(round(safety.plc_delay / period)) - 1)
+    if bypass_limiter:
+        full = builder.AddNamedSystem("bypass_full_speed",
+                                      ConstantVectorSource([safety.full_speed]))
+        builder.Connect(full.get_output_port(), scaler.GetInputPort("speed_cap"))
+    elif plc_steps > 0:
+        plc = builder.AddNamedSystem("plc_delay", DiscreteTimeDelay(period, plc_steps, 1))
+        builder.Connect(cap_port, plc.get_input_port())
+        builder.Connect(plc.get_output_port(), scaler.GetInputPort("speed_cap"))
+    else:
+        builder.Connect(cap_port, scaler.GetInputPort("speed_cap"))
+    logs["speed_cap"] = LogVectorOutput(cap_port, builder, log_period)
+
+    # The ground-truth monitor, with the danger model of this approach's own promise.
+    danger_terms = SsmParameters(
+        latency=timing.reaction_latency, stopping_time=stopping,
+        robot_latency=safety.robot_state_latency, robot_speed=safety.full_speed, intrusion=0.0,
+        human_uncertainty=(0.0, 0.0, 0.0), robot_uncertainty=tuple(safety.robot_uncertainty))
+    danger = DangerModel(distance_near=danger_terms.terms(0.0).total,
+                         distance_far=danger_terms.terms(math.inf).total,
+                         reaction_time=timing.reaction_time)
+    inspector = scene_graph.model_inspector()
+    robot_ids = []
+    for body_index in robot.plant.GetBodyIndices(robot.model.iiwa):
+        frame_id = robot.plant.GetBodyFrameIdIfExists(body_index)
+        if frame_id is not None:
+            robot_ids += inspector.GetGeometries(frame_id, Role.kProximity)
+    human_regions = region_geometries(human_plant, inspector, human, Role.kProximity)
+    radii = {gid: bounding_radius(inspector.GetShape(gid)) for gid in robot_ids + human_ids}
+    safety_monitor = builder.AddNamedSystem("safety_monitor", SafetyMonitor(
+        robot_model=setup.robot_model, spheres=setup.spheres, robot_geometries=robot_ids,
+        human_geometries=human_regions, geometry_radii=radii, preset=setup.preset,
+        danger=danger, period=scenario.monitor.period,
+        speed_tolerance=scenario.monitor.speed_tolerance,
+        pair_distance=scenario.monitor.pair_distance))
+    builder.Connect(scene_graph.get_query_output_port(),
+                    safety_monitor.GetInputPort("query_object"))
+    builder.Connect(robot.plant.get_state_output_port(robot.model.iiwa),
+                    safety_monitor.GetInputPort("robot_state"))
+
+    for name, port in (
+            ("iiwa_state", robot.plant.get_state_output_port(robot.model.iiwa)),
+            ("path_state", scaler.GetOutputPort("path_state")),
+            ("commanded_speed", scaler.GetOutputPort("commanded_speed")),
+            ("phase", human_motion.GetOutputPort("phase")),
+            ("true_distance", safety_monitor.GetOutputPort("true_distance")),
+            ("robot_speed", safety_monitor.GetOutputPort("robot_speed"))):
+        logs[name] = LogVectorOutput(port, builder, log_period)
+    diagram = builder.Build()
+    diagram.set_name(f"hrsf_screwing_{method.name}")
+    return HrsfScrewingDiagram(
+        diagram=diagram, method=method, seed=seed, robot=robot, control=control,
+        human_plant=human_plant, human_motion=human_motion, scaler=scaler,
+        safety_monitor=safety_monitor, timing=timing, ssm_parameters=ssm_parameters, logs=logs,
+        systems=systems)

@@ -1,0 +1,128 @@
+"""Simulating one screwing run: build the Diagram, run it to the end of the cycle, collect the logs."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from hrsf_drake.human_motion import PHASES
+from hrsf_drake.metrics import CycleTime, measure_cycle_time
+from hrsf_drake.safety_methods import SafetyMethod
+from hrsf_drake.systems.safety_monitor import MonitorState
+from hrsf_drake.systems.separation_monitor import SLOT_NAMES
+from hrsf_drake.diagrams.hrsf_screwing import (
+    HrsfScrewingDiagram, StudySetup, Timing, build_hrsf_screwing_diagram)
+
+# The simulation advances in chunks of this many seconds between checks for the cycle's end.
+_CHUNK = 0.5
+
+
+@dataclasses.dataclass
+class ScrewingRun:
+    method: SafetyMethod
+    seed: int
+    cycle: CycleTime | None  # None if the robot never left home
+    finished: bool  # the path reached its end before max_time
+    simulated_time: float
+    wall_time: float
+    timing: Timing
+    protective_distance: float | None  # S_p far from the robot (m), for perception methods
+    monitor: MonitorState
+    # Logged signals, sampled every log period: name -> (times, values (k x N)).
+    logs: dict[str, tuple[np.ndarray, np.ndarray]]
+
+    @property
+    def realtime_factor(self) -> float:
+        return self.simulated_time / self.wall_time if self.wall_time > 0 else math.inf
+
+    def table(self) -> dict[str, np.ndarray]:
+        """The run's log as columns on the robot state's time base (the paper's columns first)."""
+        times, state = self.logs["iiwa_state"]
+        columns = {"time": times}
+        for i in range(7):
+            columns[f"q{i + 1}"] = state[i]
+        for i in range(7):
+            columns[f"q{i + 1}d"] = state[7 + i]
+
+        def column(name, row=0, default=np.nan):
+            if name not in self.logs:
+                return np.full(len(times), default)
+            t, values = self.logs[name]
+            return np.interp(times, t, values[row]) if len(t) else np.full(len(times), default)
+
+        columns["separation_distance"] = column("min_separation")
+        columns["true_separation"] = np.min(self.logs["true_distance"][1], axis=0)
+        columns["speed_cap"] = column("speed_cap")
+        columns["commanded_speed"] = column("commanded_speed")
+        columns["robot_speed"] = column("robot_speed")
+        columns["path_s"] = column("path_state", 0)
+        columns["path_sdot"] = column("path_state", 1)
+        columns["limiting_slot"] = column("limiting_slot", default=-1)
+        columns["fail_safe"] = column("fail_safe", default=0)
+        columns["phase"] = column("phase")
+        return columns
+
+
+def limiting_region_name(slot: float) -> str:
+    if not math.isfinite(slot) or slot == -1:
+        return "none"
+    if slot == -2:
+        return "fail_safe"
+    return SLOT_NAMES[int(slot)]
+
+
+def phase_name(phase: float) -> str:
+    return PHASES[int(phase)] if math.isfinite(phase) and 0 <= phase < len(PHASES) else ""
+
+
+def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
+                      bypass_limiter: bool = False,
+                      parts: HrsfScrewingDiagram | None = None) -> ScrewingRun:
+    """Runs one screwing cycle with `method` and the worker drawn from `seed`, until the robot is
+    back home (plus the settle time) or the scenario's max_time."""
+    scenario = setup.scenario
+    if parts is None:
+        parts = build_hrsf_screwing_diagram(setup, method, seed, bypass_limiter=bypass_limiter)
+    simulator = Simulator(parts.diagram)
+    context = simulator.get_mutable_context()
+    plant = parts.robot.plant
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), parts.robot.model.iiwa,
+                       setup.path.home)
+    simulator.set_target_realtime_rate(scenario.simulation.target_realtime_rate)
+    finished_port = parts.scaler.GetOutputPort("finished")
+    scaler_context = parts.scaler.GetMyContextFromRoot(context)
+    start = time.perf_counter()
+    simulator.Initialize()
+    t = 0.0
+    finished = False
+    while t < scenario.simulation.max_time:
+        t = min(t + _CHUNK, scenario.simulation.max_time)
+        simulator.AdvanceTo(t)
+        if finished_port.Eval(scaler_context)[0] > 0.5:
+            finished = True
+            break
+    if finished:
+        t += scenario.simulation.settle_time
+        simulator.AdvanceTo(t)
+    wall = time.perf_counter() - start
+    logs = {}
+    for name, sink in parts.logs.items():
+        log = sink.FindLog(context)
+        logs[name] = (log.sample_times().copy(), log.data().copy())
+    times, state = logs["iiwa_state"]
+    try:
+        cycle = measure_cycle_time(times, state[:7], setup.path.home)
+    except ValueError:
+        cycle = None
+    monitor = parts.safety_monitor.GetOutputPort("report").Eval(
+        parts.safety_monitor.GetMyContextFromRoot(context))
+    s_p = None
+    if parts.ssm_parameters is not None:
+        s_p = parts.ssm_parameters.terms(math.inf).total
+    return ScrewingRun(method=method, seed=seed, cycle=cycle, finished=finished,
+                       simulated_time=t, wall_time=wall, timing=parts.timing,
+                       protective_distance=s_p, monitor=monitor, logs=logs)

@@ -1,0 +1,291 @@
+"""The worker's scripted motion: a seeded, parameterised script through the paper's three phases.
+
+1. coexistence: the worker starts far from the robot and walks to the engine block, while the robot
+   heads for its first screw;
+2. collaboration: at the engine block's far side, facing the robot, the worker works on the same
+   workpiece: reaching over the block with one or both arms, bending over it, looking down; standing
+   or (with `sitting_probability`) sitting on a stool;
+3. cooperation: the worker walks to another spot of the shared workspace and works there (arm motions
+   at a bench), until the end of the run.
+
+Every random choice (start point, walking speed, timing, postures, reach targets) is drawn once from
+the run's seed when the script is made, so that a seed repeats a run exactly. The result is sampled
+on a fixed grid and turned into a C1-smooth trajectory of the mannequin's joint positions, in the
+order of `mannequin.joint_names()` (which is the mannequin plant's position order).
+
+Drake trajectories only (PiecewisePolynomial); no Diagram.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from pydrake.trajectories import PiecewisePolynomial
+
+from hrsf_drake.mannequin import SITTING, joint_names
+from hrsf_drake.scenario import HumanConfig
+
+PHASES = ("coexistence", "collaboration", "cooperation")
+COEXISTENCE, COLLABORATION, COOPERATION = range(3)
+
+JOINTS = joint_names()
+_INDEX = {name: i for i, name in enumerate(JOINTS)}
+
+# Gait: stride length (m) of a full cycle (two steps) and joint swing amplitudes (rad).
+STRIDE = 1.4
+HIP_SWING = 0.33
+KNEE_SWING = 0.6
+ARM_SWING = 0.3
+TURN_RATE = 2.5  # rad/s when turning in place
+# The longest script (s): the worker keeps working at the cooperation spot until then.
+DEFAULT_DURATION = 240.0
+
+
+def _smooth(u: np.ndarray) -> np.ndarray:
+    """A smoothstep from 0 to 1 over u in [0, 1] (zero slope at both ends)."""
+    u = np.clip(u, 0.0, 1.0)
+    return u * u * (3.0 - 2.0 * u)
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclasses.dataclass
+class _Keyframe:
+    """A posture held from `t` on (joint name -> value); motion between keyframes is smoothstep."""
+
+    t: float
+    posture: dict[str, float]
+
+
+@dataclasses.dataclass(frozen=True)
+class HumanScript:
+    """The sampled script: joint positions (T x n) in `JOINTS` order, and the phase per sample."""
+
+    times: np.ndarray
+    positions: np.ndarray
+    phases: np.ndarray
+    # Times (s) at which the collaboration and cooperation phases begin.
+    collaboration_start: float
+    cooperation_start: float
+    sitting: bool
+    seed: int
+
+    def trajectory(self) -> PiecewisePolynomial:
+        """q(t): cubic Hermite through the samples with central-difference slopes (C1)."""
+        q = self.positions.T
+        qdot = np.gradient(q, self.times, axis=1)
+        return PiecewisePolynomial.CubicHermite(self.times, q, qdot)
+
+    def phase_at(self, t: float) -> int:
+        if t < self.collaboration_start:
+            return COEXISTENCE
+        if t < self.cooperation_start:
+            return COLLABORATION
+        return COOPERATION
+
+    def joint(self, name: str) -> np.ndarray:
+        return self.positions[:, _INDEX[name]]
+
+
+class _ScriptBuilder:
+    """Accumulates base motion and posture keyframes along a time line."""
+
+    def __init__(self, x: float, y: float, yaw: float):
+        self.t = 0.0
+        # Base waypoints (t, x, y, yaw) joined by straight lines; walking segments add a gait.
+        self.base: list[tuple[float, float, float, float]] = [(0.0, x, y, yaw)]
+        self.walks: list[tuple[float, float, float]] = []  # (t0, t1, speed)
+        self.keyframes: list[_Keyframe] = [_Keyframe(0.0, {})]
+        self.pelvis: list[tuple[float, float]] = [(0.0, 0.0)]
+
+    @property
+    def pose(self):
+        return self.base[-1][1:]
+
+    def wait(self, duration: float):
+        x, y, yaw = self.pose
+        self.t += duration
+        self.base.append((self.t, x, y, yaw))
+
+    def turn_to(self, yaw: float):
+        x, y, current = self.pose
+        delta = _wrap(yaw - current)
+        self.t += max(abs(delta) / TURN_RATE, 0.05)
+        self.base.append((self.t, x, y, current + delta))
+
+    def walk_to(self, x: float, y: float, speed: float):
+        x0, y0, _ = self.pose
+        distance = math.hypot(x - x0, y - y0)
+        if distance < 1e-3:
+            return
+        self.turn_to(math.atan2(y - y0, x - x0))
+        _, _, yaw = self.pose
+        t0 = self.t
+        self.t += distance / speed
+        self.base.append((self.t, x, y, yaw))
+        self.walks.append((t0, self.t, speed))
+
+    def posture(self, duration: float, posture: dict[str, float], pelvis: float | None = None):
+        """Move to `posture` (joints not named go back to 0) over `duration`, from now, and the
+        pelvis to height offset `pelvis` (m) at the same time if given."""
+        self.keyframes.append(_Keyframe(self.t, dict(self.keyframes[-1].posture)))
+        if pelvis is not None:
+            self.pelvis.append((self.t, self.pelvis[-1][1]))
+        self.t += duration
+        self.keyframes.append(_Keyframe(self.t, dict(posture)))
+        if pelvis is not None:
+            self.pelvis.append((self.t, pelvis))
+        x, y, yaw = self.pose
+        self.base.append((self.t, x, y, yaw))
+
+    def sample(self, times: np.ndarray) -> np.ndarray:
+        q = np.zeros((len(times), len(JOINTS)))
+        base = np.array(self.base)
+        # Straight lines between base waypoints (yaw already unwrapped by turn_to).
+        for column, name in ((1, "base_x"), (2, "base_y"), (3, "base_yaw")):
+            q[:, _INDEX[name]] = np.interp(times, base[:, 0], base[:, column])
+        pelvis = np.array(self.pelvis)
+        q[:, _INDEX["pelvis_height"]] = _interp_smooth(times, pelvis[:, 0], pelvis[:, 1])
+        names = sorted({n for k in self.keyframes for n in k.posture})
+        kt = np.array([k.t for k in self.keyframes])
+        for name in names:
+            values = np.array([k.posture.get(name, 0.0) for k in self.keyframes])
+            q[:, _INDEX[name]] += _interp_smooth(times, kt, values)
+        for t0, t1, speed in self.walks:
+            inside = (times >= t0) & (times <= t1)
+            tau = times[inside] - t0
+            # The gait fades in and out over a quarter cycle at each end.
+            fade = np.minimum(1.0, np.minimum(tau, t1 - times[inside]) * 4.0 * speed / STRIDE)
+            phi = 2.0 * math.pi * speed / STRIDE * tau
+            swing = np.sin(phi) * fade
+            for side, sign in (("left", 1.0), ("right", -1.0)):
+                q[inside, _INDEX[f"hip_{side}_flexion"]] += sign * HIP_SWING * swing
+                knee = np.maximum(0.0, np.sin(phi - sign * math.pi / 2)) * fade
+                q[inside, _INDEX[f"knee_{side}"]] += KNEE_SWING * knee
+                q[inside, _INDEX[f"shoulder_{side}_flexion"]] -= sign * ARM_SWING * swing
+                q[inside, _INDEX[f"elbow_{side}"]] += 0.25 * fade
+        return q
+
+
+def _interp_smooth(times: np.ndarray, knot_t: np.ndarray, knot_v: np.ndarray) -> np.ndarray:
+    """Piecewise smoothstep interpolation through knots (constant outside)."""
+    order = np.argsort(knot_t, kind="stable")
+    knot_t, knot_v = knot_t[order], knot_v[order]
+    result = np.full(len(times), knot_v[-1], dtype=float)
+    result[times <= knot_t[0]] = knot_v[0]
+    for i in range(len(knot_t) - 1):
+        t0, t1 = knot_t[i], knot_t[i + 1]
+        inside = (times >= t0) & (times < t1)
+        if t1 > t0:
+            u = _smooth((times[inside] - t0) / (t1 - t0))
+        else:
+            u = np.ones(inside.sum())
+        result[inside] = knot_v[i] + (knot_v[i + 1] - knot_v[i]) * u
+    return result
+
+
+def _uniform(rng: np.random.Generator, bounds: list[float]) -> float:
+    return float(rng.uniform(bounds[0], bounds[1]))
+
+
+def _jittered(rng: np.random.Generator, point: list[float], jitter: float) -> tuple[float, float]:
+    return (point[0] + float(rng.uniform(-jitter, jitter)),
+            point[1] + float(rng.uniform(-jitter, jitter)))
+
+
+def _reach(rng: np.random.Generator, sitting: bool) -> dict[str, float]:
+    """A reach over the engine block with one or both arms, the torso leaning in."""
+    side = rng.choice(["left", "right", "both"])
+    posture = {"lumbar_pitch": float(rng.uniform(0.1, 0.35)),
+               "neck_pitch": float(rng.uniform(0.2, 0.5)),
+               "lumbar_yaw": float(rng.uniform(-0.2, 0.2))}
+    for s in ("left", "right"):
+        if side in (s, "both"):
+            posture[f"shoulder_{s}_flexion"] = float(rng.uniform(0.9, 1.45))
+            posture[f"elbow_{s}"] = float(rng.uniform(0.15, 0.7))
+            posture[f"wrist_{s}"] = float(rng.uniform(-0.3, 0.3))
+        else:
+            posture[f"shoulder_{s}_flexion"] = float(rng.uniform(0.2, 0.5))
+            posture[f"elbow_{s}"] = float(rng.uniform(0.8, 1.4))
+    return _with_seat(posture, sitting)
+
+
+def _bend(rng: np.random.Generator, sitting: bool) -> dict[str, float]:
+    """Bending over the block, both hands on its top."""
+    posture = {"lumbar_pitch": float(rng.uniform(0.35, 0.6)),
+               "neck_pitch": float(rng.uniform(0.3, 0.6))}
+    for s in ("left", "right"):
+        posture[f"shoulder_{s}_flexion"] = float(rng.uniform(0.5, 0.9))
+        posture[f"elbow_{s}"] = float(rng.uniform(0.3, 0.7))
+    return _with_seat(posture, sitting)
+
+
+def _work(rng: np.random.Generator, sitting: bool) -> dict[str, float]:
+    """Working at chest height with both hands (at the block or a bench)."""
+    posture = {"lumbar_pitch": float(rng.uniform(0.0, 0.2)),
+               "neck_pitch": float(rng.uniform(0.2, 0.5))}
+    for s in ("left", "right"):
+        posture[f"shoulder_{s}_flexion"] = float(rng.uniform(0.3, 0.7))
+        posture[f"elbow_{s}"] = float(rng.uniform(1.0, 1.6))
+    return _with_seat(posture, sitting)
+
+
+def _with_seat(posture: dict[str, float], sitting: bool) -> dict[str, float]:
+    """Adds the sitting legs (hips and knees from `mannequin.SITTING`) to an upper-body posture."""
+    if sitting:
+        for name, value in SITTING.items():
+            if name.startswith(("hip_", "knee_")):
+                posture[name] = value
+    return posture
+
+
+def make_human_script(config: HumanConfig, seed: int, *,
+                      duration: float = DEFAULT_DURATION) -> HumanScript:
+    """The worker's script for one run, drawn from `seed`."""
+    rng = np.random.default_rng(seed)
+    x0, y0 = _jittered(rng, config.start, config.start_jitter)
+    work_x, work_y = _jittered(rng, config.work_spot, config.work_jitter)
+    coop_x, coop_y = _jittered(rng, config.cooperation_spot, config.cooperation_jitter)
+    speed = _uniform(rng, config.walking_speed)
+    sitting = bool(rng.random() < config.sitting_probability)
+    builder = _ScriptBuilder(x0, y0, math.atan2(work_y - y0, work_x - x0))
+
+    # 1. coexistence: wait, walk to the engine block, face the robot (which stands at -x).
+    builder.wait(_uniform(rng, config.start_delay))
+    builder.walk_to(work_x, work_y, speed)
+    builder.turn_to(math.pi)
+    collaboration_start = builder.t
+
+    # 2. collaboration: sit down if sitting, then reach, bend and work until the time is up.
+    end = collaboration_start + _uniform(rng, config.collaboration_time)
+    if sitting:
+        builder.posture(1.2, _with_seat({}, True), pelvis=SITTING["pelvis_height"])
+    actions = (_reach, _bend, _work)
+    while builder.t < end - 1.0:
+        action = actions[int(rng.integers(len(actions)))]
+        builder.posture(float(rng.uniform(0.6, 1.0)), action(rng, sitting))
+        builder.wait(float(rng.uniform(0.8, 2.0)))
+    builder.posture(0.8, _with_seat({}, sitting))
+    if sitting:
+        builder.posture(1.2, {}, pelvis=0.0)
+    cooperation_start = builder.t
+
+    # 3. cooperation: walk to the other spot and work there until the script ends.
+    builder.walk_to(coop_x, coop_y, speed)
+    builder.turn_to(float(rng.uniform(-math.pi, math.pi)))
+    while builder.t < duration - 2.0:
+        builder.posture(float(rng.uniform(0.6, 1.0)), _work(rng, False))
+        builder.wait(float(rng.uniform(1.0, 3.0)))
+    builder.wait(max(0.0, duration - builder.t))
+
+    times = np.arange(0.0, builder.t + 1e-9, config.sample_period)
+    positions = builder.sample(times)
+    phases = np.where(times < collaboration_start, COEXISTENCE,
+                      np.where(times < cooperation_start, COLLABORATION, COOPERATION))
+    return HumanScript(times=times, positions=positions, phases=phases,
+                       collaboration_start=collaboration_start,
+                       cooperation_start=cooperation_start, sitting=sitting, seed=seed)

@@ -1,0 +1,60 @@
+"""The safety approaches the screwing study compares, by name.
+
+- `oracle_<method>`: the HRSF with ground-truth perception standing in for one of the paper's four
+  methods (its latency and error from a MethodPreset);
+- `laser_scanner`: a 2D safety laser scanner with an ISO 13855 protective field, not body-part aware;
+- `no_safety`: no additional safety system, so always the most restrictive speed.
+
+Plain Python: no Drake.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+
+from hrsf_drake.perception.methods import Method
+
+
+class SafetyKind(enum.Enum):
+    ORACLE = "oracle"
+    SCANNER = "laser_scanner"
+    NONE = "no_safety"
+
+
+@dataclasses.dataclass(frozen=True)
+class SafetyMethod:
+    name: str
+    kind: SafetyKind
+    perception: Method | None = None
+
+    @property
+    def title(self) -> str:
+        if self.kind is SafetyKind.ORACLE:
+            return f"{self.perception.title} (oracle)"
+        return {SafetyKind.SCANNER: "Laser Scanner",
+                SafetyKind.NONE: "No Additional Safety System"}[self.kind]
+
+
+ORACLE_PREFIX = "oracle_"
+
+
+def all_method_names() -> tuple[str, ...]:
+    return tuple(f"{ORACLE_PREFIX}{m.value}" for m in Method) + (
+        SafetyKind.SCANNER.value, SafetyKind.NONE.value)
+
+
+DEFAULT_METHODS = all_method_names()
+
+
+def parse_method(name: str) -> SafetyMethod:
+    if name.startswith(ORACLE_PREFIX):
+        try:
+            return SafetyMethod(name, SafetyKind.ORACLE,
+                                Method.parse(name.removeprefix(ORACLE_PREFIX)))
+        except ValueError:
+            pass
+    for kind in (SafetyKind.SCANNER, SafetyKind.NONE):
+        if name == kind.value:
+            return SafetyMethod(name, kind)
+    raise ValueError(f"unknown safety method {name!r}; expected one of {list(all_method_names())}")

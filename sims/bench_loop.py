@@ -1,0 +1,144 @@
+"""Benchmark of the HRSF control loop: simulated seconds per wall-clock second, and per-call costs.
+
+Prints, all measured in this one process (so that the ratios hold on a noisy machine):
+- the real-time factor of the nominal Diagram (plant and controller on the fixed trajectory, no safety
+  logic) as the baseline, and of the whole HRSF loop with oracle perception, with their ratio;
+- the cost per call of the ProtectiveHull (cuboid and capsules), the SeparationMonitor and the
+  VelocityLimiter, evaluated on fixed inputs with the caches invalidated each call.
+
+    python sims/bench_loop.py            # about a minute
+    python sims/bench_loop.py --quick    # a few seconds
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.diagrams.hrsf_screwing import prepare_study
+from hrsf_drake.diagrams.nominal_screwing import build_nominal_screwing_diagram
+from hrsf_drake.diagrams.screwing_runs import simulate_screwing
+from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
+from hrsf_drake.safety_methods import parse_method
+from hrsf_drake.scenario import Scenario, load_scenario
+from hrsf_drake.systems.protective_hull import ProtectiveHull
+from hrsf_drake.systems.separation_monitor import NUM_SLOTS, SeparationMonitor, SsmParameters
+from hrsf_drake.systems.velocity_limiter import VelocityLimiter
+
+SCENARIO_FILE = Path(__file__).resolve().parent / "scenarios.yaml"
+
+
+def nominal_realtime_factor(scenario: Scenario, setup, duration: float) -> float:
+    parts = build_nominal_screwing_diagram(scenario, setup.path)
+    simulator = Simulator(parts.diagram)
+    context = simulator.get_mutable_context()
+    plant = parts.robot.plant
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), parts.robot.model.iiwa,
+                       setup.path.home)
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    return duration / (time.perf_counter() - start)
+
+
+def per_call(fn, calls: int) -> float:
+    """Median over 5 batches of the time (s) per call of fn()."""
+    batches = []
+    for _ in range(5):
+        start = time.perf_counter()
+        for i in range(calls):
+            fn(i)
+        batches.append((time.perf_counter() - start) / calls)
+    return float(np.median(batches))
+
+
+def block_costs(setup, calls: int) -> dict[str, float]:
+    q_home = np.asarray(setup.path.home)
+    costs = {}
+    hull = ProtectiveHull(setup.robot_model, setup.spheres)
+    hull_context = hull.CreateDefaultContext()
+    hull_port = hull.GetOutputPort("hull")
+    capsule_port = hull.GetOutputPort("capsules")
+
+    def move(i):
+        q = q_home.copy()
+        q[0] += 1e-4 * (i % 100)
+        hull.get_input_port().FixValue(hull_context, q)
+
+    costs["protective_hull (cuboid)"] = per_call(lambda i: (move(i), hull_port.Eval(hull_context)),
+                                                 calls)
+    costs["protective_hull (capsules)"] = per_call(
+        lambda i: (move(i), capsule_port.Eval(hull_context)), calls)
+    costs["fix input only (subtracted above? no: reported for reference)"] = per_call(move, calls)
+
+    parameters = SsmParameters(latency=0.8, stopping_time=0.2, robot_latency=0.003,
+                               robot_speed=1.6, intrusion=0.0,
+                               human_uncertainty=(0.087, 0.071, 0.151),
+                               robot_uncertainty=(0.008, 0.007, 0.011))
+    monitor = SeparationMonitor(parameters)
+    monitor_context = monitor.CreateDefaultContext()
+    hull_value = hull_port.Eval(hull_context)
+    monitor.GetInputPort("hull").FixValue(monitor_context, hull_value)
+    rng = np.random.default_rng(0)
+
+    def frame(i):
+        points = tuple(BodyPoint(r, np.array([1.3, 0.0, 1.0]) + rng.normal(0, 0.1, 3), 2.5, 1.0,
+                                 0.0) for r in BodyRegion)
+        return PerceptionOutput("bench", 0.0, 0.0, PerceptionStatus.OK, points)
+
+    frames = [frame(i) for i in range(16)]
+    violation_port = monitor.GetOutputPort("violation")
+    costs["separation_monitor (12 points)"] = per_call(
+        lambda i: (monitor.GetInputPort("body_points").FixValue(monitor_context, frames[i % 16]),
+                   violation_port.Eval(monitor_context)), calls)
+    limiter = VelocityLimiter(setup.preset, full_speed=1.6, max_age=1.0)
+    limiter_context = limiter.CreateDefaultContext()
+    limiter.GetInputPort("body_points").FixValue(limiter_context, frames[0])
+    cap_port = limiter.GetOutputPort("speed_cap")
+
+    def limit(i):
+        limiter.GetInputPort("violation").FixValue(
+            limiter_context, (np.arange(NUM_SLOTS) == i % NUM_SLOTS).astype(float))
+        cap_port.Eval(limiter_context)
+
+    costs["velocity_limiter"] = per_call(limit, calls)
+    return costs
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--quick", action="store_true", help="short runs")
+    parser.add_argument("--method", default="oracle_body_part_segmentation")
+    args = parser.parse_args(argv)
+    name = "quick" if args.quick else "default"
+    scenario = load_scenario(filename=SCENARIO_FILE, scenario_name=name)
+    setup = prepare_study(scenario)
+    duration = 3.0 if args.quick else min(20.0, setup.path.nominal_duration)
+    baseline = nominal_realtime_factor(scenario, setup, duration)
+    run = simulate_screwing(setup, parse_method(args.method), seed=0)
+    loop = run.realtime_factor
+    print(f"scenario {name!r}, method {args.method}")
+    print(f"real-time factor, nominal Diagram (plant + controller, baseline): {baseline:6.2f}")
+    print(f"real-time factor, whole HRSF loop with oracle perception:        {loop:6.2f} "
+          f"({run.simulated_time:.1f} s simulated in {run.wall_time:.1f} s)")
+    print(f"ratio loop / baseline: {loop / baseline:.3f}")
+    print("\ncost per call (median of 5 batches), and as a share of one 1 ms robot control step:")
+    calls = 200 if args.quick else 2000
+    for block, cost in block_costs(setup, calls).items():
+        if block.startswith("fix input"):
+            print(f"  {'(FixValue of the input alone)':<34}{cost * 1e6:8.1f} us")
+            continue
+        print(f"  {block:<34}{cost * 1e6:8.1f} us  {cost / 1e-3:6.1%}")
+    return 0 if math.isfinite(loop) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,97 @@
+"""HumanMotion: the worker's scripted joint trajectory as a Drake source system."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.systems.framework import BasicVector, LeafSystem
+
+from hrsf_drake.human_motion import JOINTS, HumanScript
+
+
+def mannequin_position_order(plant, model_instance) -> np.ndarray:
+    """For each entry of the model instance's position vector, its index in `human_motion.JOINTS`.
+
+    MultibodyPlant orders positions by its tree, not by the URDF's joint order; this permutation
+    maps the script's joint order onto the instance's position vector.
+    """
+    full = np.full(plant.num_positions(), -1.0)
+    for i, name in enumerate(JOINTS):
+        joint = plant.GetJointByName(name, model_instance)
+        if joint.num_positions() != 1:
+            raise ValueError(f"mannequin joint {name!r} has {joint.num_positions()} positions")
+        full[joint.position_start()] = i
+    order = plant.GetPositionsFromArray(model_instance, full)
+    if np.any(order < 0) or len(order) != len(JOINTS):
+        raise ValueError("the mannequin model's joints do not match human_motion.JOINTS")
+    return order.astype(int)
+
+
+class HumanMotion(LeafSystem):
+    """The worker's joint positions and velocities at time t, from a seeded script.
+
+    .. pydrake_system::
+
+        name: HumanMotion
+        output_ports:
+        - human_state
+        - human_position
+        - phase
+
+    - ``human_state`` (2n): [q; v] of the mannequin model instance, in the plant's order for that
+      instance (for a PD-driven mannequin's desired state).
+    - ``human_position`` (n): q alone (for MultibodyPositionToGeometryPose and ground truth).
+    - ``phase`` (1): 0 coexistence, 1 collaboration, 2 cooperation (`human_motion.PHASES`).
+
+    The script (`human_motion.make_human_script`) is drawn from its seed when it is made; this system
+    samples it every `period` seconds (a periodic discrete update; the outputs are held between
+    samples), so its outputs depend on time alone. After the script's end the last pose is held
+    with zero velocity.
+    """
+
+    def __init__(self, script: HumanScript, position_order: np.ndarray, *, period: float):
+        super().__init__()
+        if not period > 0:
+            raise ValueError(f"period must be > 0 s, got {period}")
+        self._script = script
+        self._trajectory = script.trajectory()
+        self._velocity = self._trajectory.derivative(1)
+        self._order = np.asarray(position_order, dtype=int)
+        n = len(self._order)
+        if sorted(self._order) != list(range(len(JOINTS))):
+            raise ValueError("position_order must be a permutation of the script's joints")
+        self._n = n
+        # State: [q; v; phase] at the latest sample.
+        self._state = self.DeclareDiscreteState(self.sample(0.0))
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        ticket = {self.xd_ticket()}
+        self.DeclareVectorOutputPort("human_state", 2 * n, self._calc_state,
+                                     prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("human_position", n, self._calc_position,
+                                     prerequisites_of_calc=ticket)
+        self.DeclareVectorOutputPort("phase", 1, self._calc_phase, prerequisites_of_calc=ticket)
+
+    @property
+    def script(self) -> HumanScript:
+        return self._script
+
+    def sample(self, t: float) -> np.ndarray:
+        """[q; v; phase] of the script at time t (positions in the model instance's order)."""
+        end = self._trajectory.end_time()
+        q = self._trajectory.value(min(t, end)).ravel()
+        v = self._velocity.value(t).ravel() if t < end else np.zeros_like(q)
+        return np.concatenate([q[self._order], v[self._order], [self._script.phase_at(t)]])
+
+    def _update(self, context, discrete_state):
+        discrete_state.get_mutable_vector().SetFromVector(self.sample(context.get_time()))
+
+    def _x(self, context) -> np.ndarray:
+        return context.get_discrete_state(self._state).get_value()
+
+    def _calc_position(self, context, output: BasicVector):
+        output.SetFromVector(self._x(context)[:self._n])
+
+    def _calc_state(self, context, output: BasicVector):
+        output.SetFromVector(self._x(context)[:2 * self._n])
+
+    def _calc_phase(self, context, output: BasicVector):
+        output.SetFromVector(self._x(context)[2 * self._n:])

@@ -1,0 +1,181 @@
+"""OraclePerception: body points from ground truth with a configurable error model and latency."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.geometry import Role
+from pydrake.math import RigidTransform
+from pydrake.multibody.tree import BodyIndex
+
+from hrsf_drake import hull as hull_math
+from hrsf_drake.body_regions import KEYPOINTS, BodyRegion, keypoint_frame_name, region_of_geometry
+from hrsf_drake.mannequin import MannequinModel
+from hrsf_drake.perception.methods import Method
+from hrsf_drake.perception.types import PerceptionStatus
+from hrsf_drake.surface_points import surface_points
+from hrsf_drake.systems.perception_pipeline import FrameResult, PerceptionPipeline
+from hrsf_drake.systems.plant_context_cache import declare_positions_cache
+
+
+@dataclasses.dataclass(frozen=True)
+class OracleErrorModel:
+    """Errors added to the true points, per axis of the camera frame C (x right, y down, z depth).
+
+    Per run a bias b_i = u_i * bias_fraction * bound_i (u_i uniform in [-1, 1]), per frame a noise
+    n_i ~ N(0, (noise_fraction * bound_i)^2); their sum is clipped to +-bound_i, so that the error
+    never exceeds the method's Z_d = |bound|. Each frame is dropped (a FAILED output) with
+    `dropout_probability`.
+    """
+
+    bound: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m
+    bias_fraction: float = 0.5
+    noise_fraction: float = 0.5
+    dropout_probability: float = 0.0
+
+    def __post_init__(self):
+        if len(self.bound) != 3 or any(not b >= 0 for b in self.bound):
+            raise ValueError(f"error bound must be 3 values >= 0 m, got {self.bound}")
+        for name in ("bias_fraction", "noise_fraction", "dropout_probability"):
+            value = getattr(self, name)
+            if not 0 <= value <= 1:
+                raise ValueError(f"{name} must be in [0, 1], got {value}")
+
+
+@dataclasses.dataclass(frozen=True)
+class CameraView:
+    """What the oracle can see: the camera's pose and its field of view."""
+
+    X_WC: RigidTransform
+    fov_x: float  # rad, full horizontal field of view
+    fov_y: float  # rad, full vertical field of view
+    max_depth: float = 10.0
+
+    def visible(self, p_W: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(mask of points inside the view frustum, the points in the camera frame)."""
+        p_C = self.X_WC.inverse().multiply(np.asarray(p_W).T).T
+        z = p_C[:, 2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inside = ((z > 0.05) & (z <= self.max_depth)
+                      & (np.abs(p_C[:, 0] / z) <= np.tan(self.fov_x / 2))
+                      & (np.abs(p_C[:, 1] / z) <= np.tan(self.fov_y / 2)))
+        return inside, p_C
+
+
+class OraclePerception(PerceptionPipeline):
+    """Ground-truth stand-in for one of the paper's perception methods.
+
+    .. pydrake_system::
+
+        name: OraclePerception
+        input_ports:
+        - human_position
+        - hull
+        output_ports:
+        - body_points
+
+    - ``human_position`` (n): the mannequin's true joint positions (its model instance's order).
+    - ``hull`` (6): the robot's protective cuboid (x_min, x_max, y_min, y_max, z_min, z_max).
+    - ``body_points`` (abstract): `PerceptionOutput` (see PerceptionPipeline for the timing).
+
+    At each frame the true body is posed from the joint positions, and only what lies in the
+    camera's field of view counts (occlusion is ignored: the oracle sees through the robot).
+    - body_recognition, body_segmentation: one whole-body point, the surface point closest to the
+      hull (ties: closest to its centre);
+    - body_part_segmentation: per region, its surface point closest to the hull;
+    - pose_estimation: per region, its keypoint (a joint centre, `body_regions.KEYPOINTS`) closest
+      to the hull.
+    The error model's bias, noise and dropouts are drawn from the seed and the frame's index, so a
+    run repeats exactly.
+    """
+
+    def __init__(self, *, method: Method, mannequin: MannequinModel, camera: CameraView,
+                 frame_period: float, processing_time: float, error: OracleErrorModel,
+                 seed: int, surface_spacing: float = 0.04):
+        super().__init__(method=f"oracle_{method.value}", frame_period=frame_period,
+                         processing_time=processing_time)
+        self._kind = method
+        self._plant = mannequin.plant
+        self._instance = mannequin.instance
+        self._camera = camera
+        self._error = error
+        self._seed = int(seed)
+        rng = np.random.default_rng([self._seed, 0])
+        self._bias = rng.uniform(-1, 1, 3) * error.bias_fraction * np.array(error.bound)
+
+        inspector = mannequin.scene_graph.model_inspector()
+        bodies, points_B, regions = [], [], []
+        for body_index in self._plant.GetBodyIndices(self._instance):
+            frame_id = self._plant.GetBodyFrameIdIfExists(body_index)
+            if frame_id is None:
+                continue
+            for geometry_id in inspector.GetGeometries(frame_id, Role.kProximity):
+                region = region_of_geometry(inspector.GetName(geometry_id))
+                if region is None:
+                    raise ValueError(f"geometry {inspector.GetName(geometry_id)!r} has no region")
+                local = surface_points(inspector.GetShape(geometry_id), surface_spacing)
+                X_BG = inspector.GetPoseInFrame(geometry_id)
+                points_B.append(X_BG.multiply(local.T).T)
+                bodies.append(int(body_index))
+                regions.append(region)
+        self._part_bodies = bodies
+        self._part_points_B = points_B
+        self._part_regions = regions
+        self._keypoint_frames = [self._plant.GetFrameByName(keypoint_frame_name(k), self._instance)
+                                 for k in KEYPOINTS]
+        self._keypoint_regions = list(KEYPOINTS.values())
+
+        n = self._plant.num_positions(self._instance)
+        self._q_port = self.DeclareVectorInputPort("human_position", n)
+        self._hull_port = self.DeclareVectorInputPort("hull", hull_math.CUBOID_SIZE)
+        self._scratch = declare_positions_cache(self, self._plant, self._instance, self._q_port)
+
+    def true_points(self, context) -> tuple[np.ndarray, list[BodyRegion]]:
+        """The candidate ground-truth points (surface or keypoints) in W and their regions."""
+        plant_context = self._scratch.Eval(context).context
+        if self._kind is Method.POSE_ESTIMATION:
+            points = np.array([f.CalcPoseInWorld(plant_context).translation()
+                               for f in self._keypoint_frames])
+            return points, list(self._keypoint_regions)
+        points, regions = [], []
+        for body, p_B, region in zip(self._part_bodies, self._part_points_B, self._part_regions):
+            X_WB = self._plant.EvalBodyPoseInWorld(plant_context, self._plant.get_body(
+                BodyIndex(body)))
+            points.append(X_WB.multiply(p_B.T).T)
+            regions.extend([region] * len(p_B))
+        return np.vstack(points), regions
+
+    def _process(self, context, capture_time: float) -> FrameResult:
+        frame_index = int(round(capture_time / self.frame_period))
+        rng = np.random.default_rng([self._seed, 1, frame_index])
+        if rng.random() < self._error.dropout_probability:
+            return FrameResult(PerceptionStatus.FAILED, message="frame dropped (error model)")
+        hull = hull_math.check_cuboid(self._hull_port.Eval(context))
+        points_W, regions = self.true_points(context)
+        inside, _ = self._camera.visible(points_W)
+        if not inside.any():
+            return FrameResult(PerceptionStatus.NO_PERSON)
+        points_W = points_W[inside]
+        regions = [r for r, keep in zip(regions, inside) if keep]
+        chosen: list[tuple[BodyRegion | None, np.ndarray]] = []
+        if self._kind.per_region:
+            region_array = np.array([r.value for r in regions])
+            for region in BodyRegion:
+                mask = region_array == region.value
+                if mask.any():
+                    candidates = points_W[mask]
+                    chosen.append((region, candidates[hull_math.closest_to_cuboid(candidates,
+                                                                                   hull)]))
+        else:
+            chosen.append((None, points_W[hull_math.closest_to_cuboid(points_W, hull)]))
+        bound = np.array(self._error.bound)
+        sigma = self._error.noise_fraction * bound
+        X_WC = self._camera.X_WC
+        results = []
+        for region, p_W in chosen:
+            p_C = X_WC.inverse().multiply(p_W)
+            error = np.clip(self._bias + rng.normal(0.0, 1.0, 3) * sigma, -bound, bound)
+            p_C = p_C + error
+            results.append((region, X_WC.multiply(p_C), float(p_C[2]), 1.0))
+        return FrameResult(PerceptionStatus.OK, tuple(results))
