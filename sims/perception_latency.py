@@ -42,9 +42,9 @@ from hrsf_drake import ssm
 from hrsf_drake.camera_config import CameraConfig, DepthNoiseConfig, apply_depth_noise, frame_rng
 from hrsf_drake.diagrams.render_scene import RenderScene
 from hrsf_drake.perception import scene_sampling as sampling
-from hrsf_drake.perception.inference import PerceptionMethod
+from hrsf_drake.perception.inference import Detector, PerceptionMethod
 from hrsf_drake.perception.methods import Method
-from hrsf_drake.perception.weights import default_weights_path
+from hrsf_drake.perception.weights import default_weights_path, load_model
 from hrsf_drake.systems.image_playback import ImagePlayback
 from hrsf_drake.systems.perception import Perception
 
@@ -147,6 +147,26 @@ def measure_method(method: Method, colors, depths, hull, X_WC, *, camera: Camera
         s_h=ssm.human_contribution(worst + t_adj))
 
 
+def benchmark_inference(method: Method, color: np.ndarray, *, weights: Path | None = None,
+                        repeats: int = 30, thread_counts=(1, 2)) -> dict:
+    """Wall time (ms) of the network's forward pass and decoding on one frame, by torch thread
+    count: median and minimum over `repeats` runs (the minimum is the least disturbed by other
+    processes on a shared machine)."""
+    model = load_model(weights or default_weights_path(method), method)
+    result = {}
+    for threads in thread_counts:
+        detector = Detector(model, threads=threads)
+        detector.predict(color)
+        times = []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            detector.predict(color)
+            times.append(time.perf_counter() - start)
+        result[f"threads_{threads}"] = {"median_ms": 1e3 * float(np.median(times)),
+                                        "min_ms": 1e3 * float(np.min(times))}
+    return result
+
+
 def markdown(results: list[MethodLatency], sim_time: float) -> str:
     lines = [f"Simulated run of {sim_time:g} s per method at the camera's fps; measured on "
              f"{platform.processor() or platform.machine()}, torch CPU.", "",
@@ -164,6 +184,16 @@ def markdown(results: list[MethodLatency], sim_time: float) -> str:
     return "\n".join(lines) + "\n"
 
 
+def benchmark_markdown(benchmarks: dict) -> str:
+    lines = ["Network inference + decoding per 424 x 240 frame (ms): median / minimum of the runs.",
+             "", "| method | 1 thread | 2 threads |", "|---|---|---|"]
+    for name, b in benchmarks.items():
+        cells = [f"{b[k]['median_ms']:.1f} / {b[k]['min_ms']:.1f}" if k in b else "-"
+                 for k in ("threads_1", "threads_2")]
+        lines.append(f"| {Method.parse(name).title} | {cells[0]} | {cells[1]} |")
+    return "\n".join(lines) + "\n"
+
+
 def run(*, methods: list[Method] | None = None, sim_time: float = 60.0, frames: int = 10,
         seed: int = 2000, camera: CameraConfig | None = None, t_cap: float | None = None,
         t_adj: float = DEFAULT_T_ADJ, weights: dict[Method, Path] | None = None,
@@ -173,8 +203,11 @@ def run(*, methods: list[Method] | None = None, sim_time: float = 60.0, frames: 
     methods = methods or list(Method)
     weights = weights or {}
     colors, depths, hulls, X_WC = record_frames(frames, seed, camera)
-    results = []
+    results, benchmarks = [], {}
     for method in methods:
+        benchmarks[method.value] = benchmark_inference(method, colors[0],
+                                                       weights=weights.get(method),
+                                                       repeats=5 if sim_time < 2 else 30)
         start = time.perf_counter()
         result = measure_method(method, colors, depths, hulls[0], X_WC, camera=camera,
                                 sim_time=sim_time, t_cap=t_cap, t_adj=t_adj,
@@ -191,8 +224,10 @@ def run(*, methods: list[Method] | None = None, sim_time: float = 60.0, frames: 
             "threads": threads, "frames": frames, "seed": seed,
             "machine": platform.processor() or platform.machine(),
             "methods": {r.method.value: r.as_dict() for r in results},
+            "inference_benchmark": benchmarks,
             "paper": PAPER_SEP_DISTANCE}, indent=1))
-        (out / "latency.md").write_text(markdown(results, sim_time))
+        (out / "latency.md").write_text(markdown(results, sim_time) + "\n" +
+                                        benchmark_markdown(benchmarks))
     return results
 
 

@@ -50,6 +50,7 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
         time_budget: float = 900.0, seed: int = 0, batch_size: int = 8, threads: int = 2,
         validation_fraction: float = 0.1, max_validation_frames: int = 600,
         max_train_frames: int | None = None, command: str | None = None,
+        init_dir: str | Path | None = None, learning_rate: float = 3e-3,
         progress=print) -> list[MethodResult]:
     data = Path(data)
     out = Path(out) if out is not None else weights_dir()
@@ -76,12 +77,25 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
     arch = {"widths": list(DEFAULT_WIDTHS), "decoder": DEFAULT_DECODER, "fine": DEFAULT_FINE}
     results = []
     for method in methods:
-        config = training.TrainConfig(method=method, time_budget=time_budget, batch_size=batch_size,
-                                      seed=seed, threads=threads,
-                                      validation_fraction=validation_fraction)
-        trained = training.train(config, train_frames, progress=progress)
+        config = training.TrainConfig(
+            method=method, time_budget=time_budget, batch_size=batch_size, seed=seed,
+            threads=threads, validation_fraction=validation_fraction,
+            crop_size=None if method is Method.BODY_RECOGNITION else training.DENSE_CROP,
+            learning_rate=learning_rate)
+        init = None
+        if init_dir is not None:
+            start = load_model(Path(init_dir) / f"{method.value}.pt", method)
+            m = start.metadata
+            init = {"path": str(start.path), "command": m["command"], "seed": m["seed"],
+                    "steps": m["training"]["steps"], "samples": m["training"]["samples"],
+                    "init": m.get("init"), "validation": {
+                        k: v for k, v in m.get("validation", {}).items() if k != "part_iou"}}
+            net = start.net
+        else:
+            net = None
+        trained = training.train(config, train_frames, net=net, progress=progress)
         metadata = {
-            "command": command, "seed": seed, "time_budget_s": time_budget,
+            "command": command, "seed": seed, "time_budget_s": time_budget, "init": init,
             "dataset": {"path": str(data), "seed": meta.get("seed"), "frames": meta.get("frames"),
                         "train_frames": len(train_frames), "validation_frames": len(val_frames),
                         "train_shards": [p.name for p in train_files[:1] + train_files[-1:]],
@@ -89,6 +103,7 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
             "training": {"steps": trained.steps, "samples": trained.samples,
                          "seconds": round(trained.seconds, 1), "final_loss": trained.final_loss,
                          "batch_size": batch_size, "learning_rate": config.learning_rate,
+                         "crop_size": list(config.crop_size) if config.crop_size else None,
                          "threads": threads, "loss_log": trained.loss_log[::max(1, len(
                              trained.loss_log) // 40)]},
             "input_size": [int(width), int(height)],
@@ -163,6 +178,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--threads", type=int, default=2, help="torch threads (default: 2)")
     parser.add_argument("--validation_fraction", type=float, default=0.1)
     parser.add_argument("--max_validation_frames", type=int, default=600)
+    parser.add_argument("--init_dir", default=None,
+                        help="start each network from the weights in this folder (a second round)")
+    parser.add_argument("--learning_rate", type=float, default=3e-3)
     parser.add_argument("--quick", action="store_true",
                         help="a few seconds per method on at most 16 frames, for tests")
     args = parser.parse_args(argv)
@@ -173,7 +191,8 @@ def main(argv: list[str] | None = None) -> int:
         kwargs = dict(time_budget=2.0, max_validation_frames=4, max_train_frames=16)
     results = run(data=args.data, out=args.out, methods=args.methods, seed=args.seed,
                   batch_size=args.batch_size, threads=args.threads,
-                  validation_fraction=args.validation_fraction, command=command, **kwargs)
+                  validation_fraction=args.validation_fraction, command=command,
+                  init_dir=args.init_dir, learning_rate=args.learning_rate, **kwargs)
     for r in results:
         print(f"{r.method.value}: {json.dumps(_headline(r.validation))}")
     return 0

@@ -24,6 +24,9 @@ class FrameResult:
     message: str = ""
     # Stage durations (s) measured while processing (t_alg, t_3d, ...), for logs and latency.
     timings: tuple[tuple[str, float], ...] = ()
+    # For a measured latency: the part of `_process`'s wall time that the real system spends
+    # (e.g. t_Alg + t_3D without the simulated camera's render time); None counts all of it.
+    measured_time: float | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -56,8 +59,10 @@ class PerceptionPipeline(LeafSystem):
     `_process`, evaluated at the capture time on the inputs of that instant), and releases the result
     at capture_time + latency; frames arriving while it is busy are dropped. The latency is either
     configured (`processing_time`, covering t_Cap + t_Alg + t_3D) or measured: the wall-clock time
-    `_process` took, plus `capture_time`. So an event just after a capture is seen at worst
-    (frame period rounded up to the latency) + latency later, as in the paper's measurements.
+    `_process` took (or the part of it that the result reports as `measured_time`, which leaves
+    out simulation artefacts such as rendering the camera's images), plus `capture_time`. So an
+    event just after a capture is seen at worst (frame period rounded up to the latency) + latency
+    later, as in the paper's measurements.
 
     Fails safe: an exception in `_process` becomes a FAILED output (with the exception's message),
     released like any other; the safety logic treats it as the most restrictive case.
@@ -123,6 +128,8 @@ class PerceptionPipeline(LeafSystem):
             except Exception as e:  # noqa: BLE001 - any failure of a method must fail safe
                 result = FrameResult(PerceptionStatus.FAILED, message=f"{type(e).__name__}: {e}")
             wall = time.perf_counter() - start
+            if result.measured_time is not None:
+                wall = result.measured_time
             latency = (self._processing_time if self._processing_time is not None
                        else self._capture_time + wall)
             timings = result.timings

@@ -11,11 +11,16 @@ import math
 import numpy as np
 import pytest
 import torch
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from hrsf_drake.camera_config import CameraConfig
+from hrsf_drake import mannequin
+from hrsf_drake.camera_config import CameraConfig, DepthNoiseConfig
+from hrsf_drake.cell_model import add_robot_and_cell
+from hrsf_drake.diagrams.camera import add_camera
+from hrsf_drake.diagrams.perception import add_perception
 from hrsf_drake.diagrams.render_scene import RenderScene
 from hrsf_drake.perception import evaluation, weights
 from hrsf_drake.perception.inference import PerceptionMethod
@@ -218,3 +223,34 @@ def test_measured_latency_is_the_real_processing_time(frames):
     assert out.release_time - out.capture_time == pytest.approx(
         timings["t_cap"] + timings["t_alg"] + timings["t_3d"])
     assert 0 < timings["t_alg"] < 1.0
+
+
+def test_perception_with_the_rendering_camera_in_a_diagram(frames):
+    """The builder path of the loop: plant -> SceneGraph -> RgbdSensor (with depth noise) ->
+    Perception, the worker standing at 2.5 m; its point is near the truth."""
+    scene, rendered = frames
+    _, truth = rendered[0]
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    cell = add_robot_and_cell(plant)
+    worker = mannequin.add_mannequin(plant, scene_graph)
+    plant.Finalize()
+    camera = add_camera(builder, plant, scene_graph,
+                        CameraConfig(depth_noise=DepthNoiseConfig(enabled=True)))
+    hull = builder.AddSystem(ConstantVectorSource(truth.hull))
+    perception = add_perception(builder, plant, camera, Method.BODY_SEGMENTATION,
+                                hull=hull.get_output_port(), latency=0.05)
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    plant_context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    sample = _scene_samples(scene)[0]
+    plant.SetPositions(plant_context, cell.iiwa, sample.q_robot)
+    plant.SetPositions(plant_context, worker,
+                       mannequin.pose_vector(plant, worker, **sample.worker.joints))
+    simulator.AdvanceTo(0.06)
+    out = perception.GetOutputPort("body_points").Eval(perception.GetMyContextFromRoot(
+        simulator.get_context()))
+    assert out.status is PerceptionStatus.OK and out.problem() is None
+    (point,) = out.points
+    assert point.region is None
+    assert np.linalg.norm(point.p_W - truth.closest_W[0]) < WHOLE_BODY_TOLERANCE

@@ -210,4 +210,25 @@ def markdown_tables(report: dict) -> str:
                 cells = [f"{_mm(s.get(f'd{a}_mean'))} ± {_mm(s.get(f'd{a}_std'))}" for a in "xyz"]
                 lines.append(f"| {method.title} | {name} | {' | '.join(cells)} | "
                              f"{_pct(s['failure_rate'])} | {s['n']} |")
+    for method in (Method.POSE_ESTIMATION, Method.BODY_PART_SEGMENTATION):
+        r = report.get(method.value)
+        if r is None:
+            continue
+        bins = [bin_name(*b) for b in DISTANCE_BINS]
+        cells: dict = {}
+        for key, s in r["by_category_distance_target"].items():
+            category, distance, target = key.split(" | ")
+            cells.setdefault((category, target), {})[distance] = s
+        lines += ["", f"### {method.title}: upper bounds Δx / Δy / Δz (mm) and failure rate by "
+                  "region and distance (the paper's appendix tables)", "",
+                  "| posture | region | " + " | ".join(bins) + " |",
+                  "|---|---|" + "---|" * len(bins)]
+        for (category, target), by_bin in sorted(cells.items()):
+            row = []
+            for b in bins:
+                s = by_bin.get(b)
+                row.append("-" if s is None else
+                           f"{_mm(s.get('dx_bound'))} / {_mm(s.get('dy_bound'))} / "
+                           f"{_mm(s.get('dz_bound'))} ({_pct(s['failure_rate'])})")
+            lines.append(f"| {category} | {target} | " + " | ".join(row) + " |")
     return "\n".join(lines) + "\n"

@@ -6,6 +6,11 @@ resolution; `PerceptionMethod.process(color, depth, hull, capture_time)` adds th
 (`extraction`) and the world transform, times both stages with the wall clock, and never raises:
 an exception inside the model or the extraction gives a FAILED output with the reason.
 
+One step beyond the paper's rules, before the extraction of the mask and part methods: blobs of
+person pixels smaller than `MIN_BLOB_FRACTION` of the largest blob are dropped (`main_blobs`). A
+stray false positive on the robot is close to the hull by construction, so the "closest point"
+rule would otherwise pick it.
+
 No Drake: the LeafSystem `hrsf_drake.systems.perception.Perception` wraps this.
 """
 
@@ -32,6 +37,9 @@ MASK_THRESHOLD = 0.5
 KEYPOINT_THRESHOLD = 0.3
 # Parts: a region needs this many pixels in the image to count as detected.
 MIN_PART_PIXELS = 3
+# Masks and parts: connected blobs of person pixels smaller than this fraction of the largest blob
+# are dropped (stray false positives, e.g. on the robot, would otherwise be "closest").
+MIN_BLOB_FRACTION = 0.2
 
 
 @dataclasses.dataclass
@@ -96,6 +104,17 @@ class Detector:
         return self.decode(self.forward(color), color.shape[:2])
 
 
+def main_blobs(mask: np.ndarray, min_fraction: float = MIN_BLOB_FRACTION) -> np.ndarray:
+    """`mask` without its 8-connected blobs smaller than `min_fraction` of the largest one."""
+    mask = np.asarray(mask, dtype=bool)
+    if not mask.any():
+        return mask
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), 8)
+    areas = stats[1:, cv2.CC_STAT_AREA]
+    keep = np.flatnonzero(areas >= min_fraction * areas.max()) + 1
+    return np.isin(labels, keep)
+
+
 @dataclasses.dataclass(frozen=True)
 class Extracted:
     points: list[ExtractedPoint]
@@ -121,8 +140,9 @@ def extract_points(method: Method, prediction: Prediction2D, depth: np.ndarray,
     if method is Method.BODY_SEGMENTATION:
         if not prediction.mask.any():
             return Extracted([], False)
-        confidence = float(prediction.mask_prob[prediction.mask].mean())
-        point = extraction.closest_point_in_mask(depth, prediction.mask, intrinsics, X_WC, hull,
+        mask = main_blobs(prediction.mask)
+        confidence = float(prediction.mask_prob[mask].mean())
+        point = extraction.closest_point_in_mask(depth, mask, intrinsics, X_WC, hull,
                                                  confidence=confidence, **kwargs)
         return Extracted([point] if point is not None else [], True)
     if method is Method.POSE_ESTIMATION:
@@ -131,7 +151,7 @@ def extract_points(method: Method, prediction: Prediction2D, depth: np.ndarray,
                                             prediction.keypoint_scores, intrinsics, X_WC, hull,
                                             min_score=keypoint_threshold, window=window, **kwargs)
         return Extracted(list(points.values()), bool(seen.any()))
-    parts = prediction.parts
+    parts = np.where(main_blobs(prediction.parts > 0), prediction.parts, 0).astype(np.uint8)
     counts = np.bincount(parts.ravel(), minlength=extraction.NUM_PART_CLASSES)
     small = np.flatnonzero(counts < MIN_PART_PIXELS)
     if len(small):
@@ -139,6 +159,16 @@ def extract_points(method: Method, prediction: Prediction2D, depth: np.ndarray,
     points = extraction.closest_point_per_part(depth, parts, intrinsics, X_WC, hull,
                                                confidence=prediction.part_confidence, **kwargs)
     return Extracted(list(points.values()), bool((parts > 0).any()))
+
+
+def output_status(extracted: Extracted) -> tuple[PerceptionStatus, str]:
+    """OK with points; FAILED when a person was seen but no valid depth was found for them (never
+    "nobody there"); NO_PERSON when nothing was detected."""
+    if extracted.points:
+        return PerceptionStatus.OK, ""
+    if extracted.detected:
+        return PerceptionStatus.FAILED, "person detected but no valid depth in the detection"
+    return PerceptionStatus.NO_PERSON, ""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -210,14 +240,7 @@ class PerceptionMethod:
         points = tuple(BodyPoint(region=p.region, p_W=np.asarray(p.p_W, float), depth=p.depth,
                                  confidence=p.confidence, capture_time=capture_time)
                        for p in extracted.points)
-        if points:
-            status, message = PerceptionStatus.OK, ""
-        elif extracted.detected:
-            # A person was seen but no valid depth was found for them: not "nobody there".
-            status = PerceptionStatus.FAILED
-            message = "person detected but no valid depth in the detection"
-        else:
-            status, message = PerceptionStatus.NO_PERSON, ""
+        status, message = output_status(extracted)
         return PerceptionOutput(method=self.method.value, capture_time=capture_time,
                                 release_time=release, status=status, points=points,
                                 message=message, timings=timings)

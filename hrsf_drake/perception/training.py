@@ -13,6 +13,11 @@ gain, saturation, noise and blur), through the network; the loss of the method:
 - body_part_segmentation: class-weighted cross-entropy (weights from the training set's pixel
   frequencies) plus soft Dice over the classes present, at stride 2 like the mask.
 
+The dense methods (mask, keypoints, parts) train on 160 x 256 windows, around the person half of
+the time and anywhere else otherwise (`crop`): the networks are fully convolutional, and a window
+costs 40 % of a frame. A run can start from earlier weights (`init`), recorded in the metadata.
+The box detector trains on whole frames (its boxes need the whole person in view).
+
 AdamW with a linear warm-up and a cosine decay over the time budget (the schedule follows the wall
 clock, so a run ends when its budget does). Validation on held-out shards at the end gives the
 scores of `scores`.
@@ -44,6 +49,10 @@ FLIP_PERMUTATION = np.array([KEYPOINT_NAMES.index(
     for n in KEYPOINT_NAMES])
 KEYS = ("color", "parts", "box", "kp_uv", "kp_visible", "pose_class")
 KEYPOINT_SIGMA = 1.25  # cells of the stride-2 heatmap
+DENSE_CROP = (160, 256)  # training windows (h, w) of the dense methods
+# Fraction of the windows centred on the person; the others are anywhere, so that the robot and
+# the cell, always in the frame, are seen whole and often (they are the typical false positives).
+PERSON_FRACTION = 0.5
 
 
 @dataclasses.dataclass
@@ -58,6 +67,9 @@ class TrainConfig:
     validation_fraction: float = 0.1
     max_validation_frames: int = 600
     augment: bool = True
+    # Train on windows of this size (h, w) around the person or anywhere (see `crop`) instead of
+    # whole frames. None: whole frames (the box detector needs them).
+    crop_size: tuple[int, int] | None = None
     log_every: int = 25
 
 
@@ -240,8 +252,29 @@ def method_loss(method: Method, out: torch.Tensor, batch: dict,
     return ce + dice_loss(torch.softmax(out, dim=1)[:, 1:], onehot[:, 1:])
 
 
+def crop(rng: np.random.Generator, color: np.ndarray, parts: np.ndarray, uv: np.ndarray,
+         visible: np.ndarray, size: tuple[int, int], person_fraction: float = PERSON_FRACTION):
+    """A size (h, w) window of one frame: around the person (jittered) with `person_fraction`,
+    else anywhere; keypoints shifted, those outside the window hidden."""
+    h, w = parts.shape
+    ch, cw = size
+    box = box_from_mask(parts > 0)
+    if box is not None and rng.random() < person_fraction:
+        cx = 0.5 * (box[0] + box[2]) + rng.uniform(-cw / 3, cw / 3)
+        cy = 0.5 * (box[1] + box[3]) + rng.uniform(-ch / 3, ch / 3)
+        x0, y0 = int(round(cx - cw / 2)), int(round(cy - ch / 2))
+    else:
+        x0, y0 = int(rng.integers(0, w - cw + 1)), int(rng.integers(0, h - ch + 1))
+    x0, y0 = int(np.clip(x0, 0, w - cw)), int(np.clip(y0, 0, h - ch))
+    uv = uv - [x0, y0]
+    inside = (uv[:, 0] >= -0.5) & (uv[:, 0] < cw - 0.5) & (uv[:, 1] >= -0.5) & (uv[:, 1] < ch - 0.5)
+    return (color[y0:y0 + ch, x0:x0 + cw], parts[y0:y0 + ch, x0:x0 + cw], uv,
+            visible & inside)
+
+
 def make_batch(method: Method, frames: Frames, indices: np.ndarray, rng: np.random.Generator,
-               do_augment: bool, generator: torch.Generator | None = None) -> dict:
+               do_augment: bool, generator: torch.Generator | None = None,
+               crop_size: tuple[int, int] | None = None) -> dict:
     colors, parts_list, uvs, viss, boxes = [], [], [], [], []
     for i in indices:
         color, parts = frames.color[i], frames.parts[i]
@@ -249,6 +282,8 @@ def make_batch(method: Method, frames: Frames, indices: np.ndarray, rng: np.rand
         vis = frames.kp_visible[i].copy()
         if do_augment:
             color, parts, uv, vis = augment(rng, color, parts, uv, vis)
+        if crop_size is not None:
+            color, parts, uv, vis = crop(rng, color, parts, uv, vis, crop_size)
         colors.append(color)
         parts_list.append(parts)
         uvs.append(uv)
@@ -305,7 +340,8 @@ def train(config: TrainConfig, frames: Frames, *, net: networks.PerceptionNet | 
         for group in optimizer.param_groups:
             group["lr"] = max(lr, 1e-6)
         indices = rng.integers(0, len(frames), config.batch_size)
-        batch = make_batch(config.method, frames, indices, rng, config.augment, generator)
+        batch = make_batch(config.method, frames, indices, rng, config.augment, generator,
+                           config.crop_size)
         out = net(batch["x"])
         loss = method_loss(config.method, out, batch, class_weights)
         optimizer.zero_grad(set_to_none=True)
