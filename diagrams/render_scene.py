@@ -51,6 +51,7 @@ class RenderedFrame:
     closest_W: np.ndarray  # (13, 3): whole body, then REGIONS; NaN where not visible
     closest_depth: np.ndarray  # (13,)
     hull: np.ndarray  # (6,) the robot's cuboid
+    known_mask: np.ndarray  # (H, W) bool, where the robot or the cell is seen (known scene)
     X_WC: np.ndarray  # (4, 4)
 
 
@@ -80,6 +81,7 @@ class RenderScene:
         cell = add_robot_and_cell(plant)
         self.worker = mannequin.add_mannequin(plant, scene_graph)
         self.iiwa = cell.iiwa
+        self.known_labels = ground_truth.model_labels(plant, (cell.iiwa, cell.cell))
         for i, c in enumerate(environment.clutter if environment else ()):
             X = RigidTransform(RollPitchYaw(0, 0, c.yaw), list(c.center))
             plant.RegisterVisualGeometry(plant.world_body(), X, Box(*c.size), f"clutter_{i}",
@@ -167,4 +169,5 @@ class RenderScene:
         closest, closest_depth = ground_truth.closest_points_truth(parts, depth, self.intrinsics,
                                                                    X_WC, hull)
         return RenderedFrame(color, depth, label, parts, ground_truth.box_from_mask(parts > 0),
-                             keypoints, closest, closest_depth, hull, X_WC)
+                             keypoints, closest, closest_depth, hull,
+                             ground_truth.label_mask(label, self.known_labels), X_WC)

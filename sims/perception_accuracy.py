@@ -114,7 +114,7 @@ def run(*, frames_per_cell: int = 20, seed: int = DEFAULT_SEED, methods: list[Me
         t_alg, t_3d, errors = [], [], []
         for f in frames:
             try:
-                _, extracted, times = runner.run(f.frame.color, f.depth, f.frame.hull)
+                _, extracted, times = runner.run(f.frame.color, f.depth, f.frame.hull, f.frame.known_mask)
             except Exception as e:  # noqa: BLE001 - a failed frame is counted, not fatal
                 errors.append(f"{type(e).__name__}: {e}")
                 comparisons += evaluation.compare_frame(method, [], True, f.truth)

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector
-from pydrake.systems.sensors import ImageDepth32F, ImageRgba8U
+from pydrake.systems.sensors import ImageDepth32F, ImageLabel16I, ImageRgba8U
 
 from hrsf_drake.hull import CUBOID_SIZE
+from hrsf_drake.perception.ground_truth import label_mask
 from hrsf_drake.perception.inference import PerceptionMethod, output_status
 from hrsf_drake.systems.perception_pipeline import FrameResult, PerceptionPipeline
 
@@ -22,6 +25,7 @@ class Perception(PerceptionPipeline):
         - color_image
         - depth_image
         - hull
+        - label_image (with known_labels)
         output_ports:
         - body_points
 
@@ -29,6 +33,10 @@ class Perception(PerceptionPipeline):
       camera's images (`diagrams.camera.add_camera`).
     - ``hull`` (6): the robot's protective cuboid (x_min, x_max, y_min, y_max, z_min, z_max), the
       reference of "closest" in the 3D extraction.
+    - ``label_image`` (ImageLabel16I), declared only when `known_labels` is given: the known-scene
+      filter. Depth pixels whose label is one of `known_labels` (where the robot or the cell is
+      seen, as a real system knows from the robot's model at its measured joint positions and a
+      background image of the empty cell) are not used for the person's points.
     - ``body_points`` (abstract): the latest released `PerceptionOutput`, None before the first.
 
     Timing (`PerceptionPipeline`): frames every `frame_period` s; a sequential pipeline that takes a
@@ -45,7 +53,8 @@ class Perception(PerceptionPipeline):
     """
 
     def __init__(self, method: PerceptionMethod, *, frame_period: float,
-                 latency: float | None = None, t_cap: float = 0.0):
+                 latency: float | None = None, t_cap: float = 0.0,
+                 known_labels: Sequence[int] | None = None):
         if not t_cap >= 0:
             raise ValueError(f"t_cap must be >= 0 s, got {t_cap}")
         super().__init__(method=method.method.value, frame_period=frame_period,
@@ -57,6 +66,11 @@ class Perception(PerceptionPipeline):
         self._depth = self.DeclareAbstractInputPort(
             "depth_image", AbstractValue.Make(ImageDepth32F(k.width, k.height)))
         self._hull = self.DeclareVectorInputPort("hull", BasicVector(CUBOID_SIZE))
+        self._known_labels = None
+        if known_labels is not None:
+            self._known_labels = np.asarray(list(known_labels), dtype=np.int64)
+            self._label = self.DeclareAbstractInputPort(
+                "label_image", AbstractValue.Make(ImageLabel16I(k.width, k.height)))
 
     @property
     def runner(self) -> PerceptionMethod:
@@ -69,7 +83,10 @@ class Perception(PerceptionPipeline):
         color = self._color.Eval(context).data
         depth = self._depth.Eval(context).data
         hull = np.asarray(self._hull.Eval(context), dtype=float)
-        _, extracted, times = self._runner.run(color, depth, hull)
+        known_mask = None
+        if self._known_labels is not None:
+            known_mask = label_mask(self._label.Eval(context).data, self._known_labels)
+        _, extracted, times = self._runner.run(color, depth, hull, known_mask)
         status, message = output_status(extracted)
         return FrameResult(
             status=status, message=message,

@@ -2,19 +2,18 @@
 
 from __future__ import annotations
 
-import math
 import os
 
 import numpy as np
 import pytest
-from pydrake.geometry import Rgba, Sphere
+from pydrake.geometry import Sphere
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.sensors import ImageDepth32F
 
 from hrsf_drake.camera_config import (
-    CameraConfig, CameraIntrinsics, DepthNoiseConfig, apply_depth_noise, d435i_depth_rms,
+    CameraConfig, DepthNoiseConfig, apply_depth_noise, d435i_depth_rms,
     frame_rng, load_camera_config)
 from hrsf_drake.cell_model import add_robot_and_cell
 from hrsf_drake.config_loading import ConfigError

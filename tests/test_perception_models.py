@@ -37,7 +37,9 @@ from hrsf_drake.systems.perception import Perception
 # (of those visible) they must find. An untrained network fails these.
 WHOLE_BODY_TOLERANCE = 0.35
 PART_TOLERANCE = 0.15
-MIN_REGION_FRACTION = 0.6
+# The pose network sees 17 keypoints, which stand for fewer regions than the part network labels,
+# and its weak keypoints (score < 0.3) are dropped: it must find fewer of the visible regions.
+MIN_REGION_FRACTION = {Method.POSE_ESTIMATION: 0.4, Method.BODY_PART_SEGMENTATION: 0.6}
 
 
 def _scene_samples(scene: RenderScene):
@@ -70,7 +72,7 @@ def frames():
 
 def _within_tolerance(method: Method, runner: PerceptionMethod, frames) -> tuple[bool, str]:
     for frame, truth in frames:
-        _, extracted, _ = runner.run(frame.color, frame.depth, frame.hull)
+        _, extracted, _ = runner.run(frame.color, frame.depth, frame.hull, frame.known_mask)
         comparisons = evaluation.compare_frame(method, extracted.points, False, truth)
         errors = [np.linalg.norm(c.error_C) for c in comparisons if not c.failed]
         if not method.per_region:
@@ -78,7 +80,7 @@ def _within_tolerance(method: Method, runner: PerceptionMethod, frames) -> tuple
                 return False, f"whole-body errors {errors}"
             continue
         found = len(errors) / max(len(comparisons), 1)
-        if found < MIN_REGION_FRACTION or np.median(errors) > PART_TOLERANCE:
+        if found < MIN_REGION_FRACTION[method] or np.median(errors) > PART_TOLERANCE:
             return False, f"found {found:.2f} of the regions, median error " \
                           f"{np.median(errors) if errors else math.nan:.3f} m"
     return True, ""
@@ -227,7 +229,8 @@ def test_measured_latency_is_the_real_processing_time(frames):
 
 def test_perception_with_the_rendering_camera_in_a_diagram(frames):
     """The builder path of the loop: plant -> SceneGraph -> RgbdSensor (with depth noise) ->
-    Perception, the worker standing at 2.5 m; its point is near the truth."""
+    Perception with the known-scene filter on the label image, the worker standing at 2.5 m; its
+    point is near the truth."""
     scene, rendered = frames
     _, truth = rendered[0]
     builder = DiagramBuilder()
@@ -239,7 +242,8 @@ def test_perception_with_the_rendering_camera_in_a_diagram(frames):
                         CameraConfig(depth_noise=DepthNoiseConfig(enabled=True)))
     hull = builder.AddSystem(ConstantVectorSource(truth.hull))
     perception = add_perception(builder, plant, camera, Method.BODY_SEGMENTATION,
-                                hull=hull.get_output_port(), latency=0.05)
+                                hull=hull.get_output_port(), latency=0.05,
+                                known=(cell.iiwa, cell.cell))
     diagram = builder.Build()
     simulator = Simulator(diagram)
     plant_context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())

@@ -67,7 +67,6 @@ def test_quick_run_writes_summary_csvs_plots_and_the_diagram(quick_run):
 def test_nominal_diagram_follows_the_planned_timing():
     """The first Diagram (no worker, no safety logic) still tracks the nominal trajectory."""
     from pydrake.systems.analysis import Simulator
-    import numpy as np
     scenario = load_scenario(filename=SCENARIOS, scenario_name="quick")
     setup = prepare_study(scenario)
     parts = build_nominal_screwing_diagram(scenario, setup.path)

@@ -45,6 +45,22 @@ def region_index_image(label_image: np.ndarray) -> np.ndarray:
     return index.astype(np.uint8)
 
 
+def model_labels(plant, instances) -> np.ndarray:
+    """The render labels of the geometries of the model `instances`: MultibodyPlant labels each
+    geometry with its body's index (`body_regions`)."""
+    return np.array(sorted(int(i) for instance in instances for i in plant.GetBodyIndices(instance)),
+                    dtype=np.int64)
+
+
+def label_mask(label_image: np.ndarray, labels: np.ndarray) -> np.ndarray:
+    """H x W bool: the pixels whose render label is one of `labels` (e.g. where the robot or the
+    cell is seen, for the perception's known-scene filter)."""
+    image = np.asarray(label_image)
+    if image.ndim == 3:
+        image = image[:, :, 0]
+    return np.isin(image, labels)
+
+
 def box_from_mask(mask: np.ndarray) -> np.ndarray | None:
     """(x0, y0, x1, y1) of the mask's pixels (edges included), or None for an empty mask."""
     rows = np.flatnonzero(np.any(mask, axis=1))

@@ -2,14 +2,21 @@
 extraction on the aligned depth image, the result as a `PerceptionOutput`.
 
 `Detector` runs a loaded network and decodes its 2D result (`Prediction2D`) at the image's
-resolution; `PerceptionMethod.process(color, depth, hull, capture_time)` adds the 3D extraction
-(`extraction`) and the world transform, times both stages with the wall clock, and never raises:
-an exception inside the model or the extraction gives a FAILED output with the reason.
+resolution; `PerceptionMethod.run(color, depth, hull)` adds the 3D extraction (`extraction`) and
+the world transform and times both stages with the wall clock; the LeafSystem turns any exception
+into a FAILED output with the reason.
 
 One step beyond the paper's rules, before the extraction of the mask and part methods: blobs of
 person pixels smaller than `MIN_BLOB_FRACTION` of the largest blob are dropped (`main_blobs`). A
 stray false positive on the robot is close to the hull by construction, so the "closest point"
 rule would otherwise pick it.
+
+And one more, the known-scene filter of real RGB-D safety systems: depth pixels where the robot
+is seen (a self-filter such as ROS's realtime_urdf_filter renders the robot's model at its measured
+joint positions) or the static cell is (a background depth image of the empty cell) are invalid for
+the person's points (`known_mask`). A point on the robot is inside its own hull and the table is
+next to it, so without the filter every false positive there would stop the robot. Pixels where the
+worker is in front of the robot or the cell are not filtered.
 
 No Drake: the LeafSystem `hrsf_drake.systems.perception.Perception` wraps this.
 """
@@ -18,7 +25,6 @@ from __future__ import annotations
 
 import dataclasses
 import time
-import traceback
 
 import cv2
 import numpy as np
@@ -28,7 +34,7 @@ from hrsf_drake.camera_config import CameraIntrinsics
 from hrsf_drake.perception import extraction, networks
 from hrsf_drake.perception.extraction import ExtractedPoint
 from hrsf_drake.perception.methods import Method
-from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
+from hrsf_drake.perception.types import PerceptionStatus
 from hrsf_drake.perception.weights import LoadedModel, load_model
 
 # Default decision thresholds (stored in each model's metadata, which wins).
@@ -178,7 +184,7 @@ class StageTimes:
 
 
 class PerceptionMethod:
-    """A method's network and 3D extraction: color + depth + hull -> PerceptionOutput."""
+    """A method's network and 3D extraction: color + depth + hull -> points in the world."""
 
     def __init__(self, method: Method | str, intrinsics: CameraIntrinsics, X_WC, *,
                  model: LoadedModel | None = None, weights=None, threads: int | None = 2,
@@ -192,9 +198,11 @@ class PerceptionMethod:
         self.X_WC = extraction.as_pose_matrix(X_WC)
         self.d_thres, self.d_max = d_thres, d_max
 
-    def run(self, color: np.ndarray, depth: np.ndarray, hull: np.ndarray
-            ) -> tuple[Prediction2D, Extracted, StageTimes]:
-        """The 2D prediction, the extracted points and the stage times; may raise."""
+    def run(self, color: np.ndarray, depth: np.ndarray, hull: np.ndarray,
+            known_mask: np.ndarray | None = None) -> tuple[Prediction2D, Extracted, StageTimes]:
+        """The 2D prediction, the extracted points and the stage times; may raise. `known_mask`
+        (H x W bool, the pixels where the robot or the cell is seen) invalidates those depth
+        pixels."""
         color = np.asarray(color)
         if color.ndim != 3 or color.shape[2] < 3:
             raise ValueError(f"colour image must be H x W x 3 (or 4), got {color.shape}")
@@ -204,43 +212,18 @@ class PerceptionMethod:
         if color.shape[:2] != (k.height, k.width) or depth.shape != (k.height, k.width):
             raise ValueError(f"images {color.shape[:2]} / {depth.shape} do not match the camera "
                              f"({k.height}, {k.width})")
+        if known_mask is not None:
+            known_mask = np.asarray(known_mask, dtype=bool)
+            if known_mask.shape != depth.shape:
+                raise ValueError(f"known-scene mask {known_mask.shape} does not match the depth "
+                                 f"image {depth.shape}")
         t0 = time.perf_counter()
         prediction = self.detector.predict(color)
         t1 = time.perf_counter()
+        if known_mask is not None:
+            depth = np.where(known_mask, np.float32(0.0), depth)  # below d_thres: invalid
         extracted = extract_points(self.method, prediction, depth, k, self.X_WC, hull,
                                    d_thres=self.d_thres, d_max=self.d_max,
                                    keypoint_threshold=self.detector.keypoint_threshold)
         t2 = time.perf_counter()
         return prediction, extracted, StageTimes(t1 - t0, t2 - t1)
-
-    def process(self, color: np.ndarray, depth: np.ndarray, hull: np.ndarray,
-                capture_time: float, release_time: float | None = None,
-                t_cap: float = 0.0) -> PerceptionOutput:
-        """One frame to a PerceptionOutput; never raises. `release_time` None releases the output
-        at capture_time + t_cap + the measured t_alg + t_3d."""
-        start = time.perf_counter()
-        try:
-            _, extracted, times = self.run(color, depth, hull)
-        except Exception as e:  # noqa: BLE001 - any failure of the method must fail safe
-            elapsed = time.perf_counter() - start
-            release = release_time if release_time is not None else capture_time + t_cap + elapsed
-            last = traceback.extract_tb(e.__traceback__)[-1] if e.__traceback__ else None
-            where = f" at {last.filename.rsplit('/', 1)[-1]}:{last.lineno}" if last else ""
-            return PerceptionOutput(
-                method=self.method.value, capture_time=capture_time, release_time=release,
-                status=PerceptionStatus.FAILED, message=f"{type(e).__name__}: {e}{where}",
-                timings=(("t_cap", t_cap), ("t_alg", elapsed), ("t_3d", 0.0)))
-        return self.to_output(extracted, times, capture_time, release_time, t_cap)
-
-    def to_output(self, extracted: Extracted, times: StageTimes, capture_time: float,
-                  release_time: float | None, t_cap: float) -> PerceptionOutput:
-        release = release_time if release_time is not None else \
-            capture_time + t_cap + times.t_alg + times.t_3d
-        timings = (("t_cap", t_cap), ("t_alg", times.t_alg), ("t_3d", times.t_3d))
-        points = tuple(BodyPoint(region=p.region, p_W=np.asarray(p.p_W, float), depth=p.depth,
-                                 confidence=p.confidence, capture_time=capture_time)
-                       for p in extracted.points)
-        status, message = output_status(extracted)
-        return PerceptionOutput(method=self.method.value, capture_time=capture_time,
-                                release_time=release, status=status, points=points,
-                                message=message, timings=timings)
