@@ -144,8 +144,17 @@ def _human_geometry_filter(scene_graph: SceneGraph, human_plant: MultibodyPlant,
     return human_ids
 
 
-def method_preset(method: SafetyMethod) -> MethodPreset:
-    return PAPER_PRESETS[method.perception]
+def method_preset(method: SafetyMethod, scenario: Scenario) -> MethodPreset:
+    """The paper's preset of the method, scaled by the scenario's latency and error factors."""
+    preset = PAPER_PRESETS[method.perception]
+    perception = scenario.perception
+    if perception.latency_scale == 1.0 and perception.error_scale == 1.0:
+        return preset
+    return dataclasses.replace(
+        preset, max_latency=preset.max_latency * perception.latency_scale,
+        error_bound=tuple(b * perception.error_scale for b in preset.error_bound),
+        source=f"{preset.source}, latency x{perception.latency_scale:g}, "
+               f"error x{perception.error_scale:g}")
 
 
 def oracle_processing_time(preset: MethodPreset, scenario: Scenario) -> float:
@@ -218,7 +227,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     stopping = setup.stopping_time
     ssm_parameters = None
     if method.kind is SafetyKind.ORACLE:
-        preset = method_preset(method)
+        preset = method_preset(method, scenario)
         fov = np.radians(scenario.perception.fov_deg)
         perception = builder.AddNamedSystem("perception", OraclePerception(
             method=method.perception, mannequin=setup.mannequin,

@@ -16,6 +16,7 @@ Drake model code (MultibodyPlant, SceneGraph inspector); no Diagram.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 
 import numpy as np
@@ -23,7 +24,7 @@ from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Role, Sphere
 from pydrake.math import RigidTransform
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class RobotSpheres:
     """Spheres fixed in the robot's bodies: sphere k has centre p_BC[k] in body `body[k]`."""
 
@@ -48,19 +49,22 @@ class RobotSpheres:
         return np.linalg.norm(v, axis=1) + np.linalg.norm(w, axis=1) * self.radii
 
     def link_capsules(self, R_WB: np.ndarray, p_WB: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Per body, the capsule (p_A, p_B, radius) in W enclosing its spheres: the segment joins the
-        two sphere centres furthest apart, the radius covers every sphere."""
-        centers = self.centers_W(R_WB, p_WB)
+        """Per body, the capsule (p_A, p_B, radius) in W enclosing its spheres (`body_capsules`)."""
+        a_B, b_B, radii = self.body_capsules
+        return (p_WB + np.einsum("nij,nj->ni", R_WB, a_B),
+                p_WB + np.einsum("nij,nj->ni", R_WB, b_B), radii)
+
+    @functools.cached_property
+    def body_capsules(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per body, in its own frame, the capsule enclosing its spheres: the segment joins the two
+        sphere centres furthest apart, the radius covers every sphere."""
         p_A, p_B, radii = [], [], []
         for b in range(len(self.body_indices)):
             mask = self.sphere_body == b
-            c, r = centers[mask], self.radii[mask]
-            if len(c) == 1:
-                a, e = c[0], c[0]
-            else:
-                d = np.linalg.norm(c[:, None] - c[None, :], axis=2)
-                i, j = np.unravel_index(np.argmax(d), d.shape)
-                a, e = c[i], c[j]
+            c, r = self.p_BC[mask], self.radii[mask]
+            d = np.linalg.norm(c[:, None] - c[None, :], axis=2)
+            i, j = np.unravel_index(np.argmax(d), d.shape)
+            a, e = c[i], c[j]
             ab = e - a
             t = np.clip(((c - a) @ ab) / max(ab @ ab, 1e-18), 0.0, 1.0)
             dist = np.linalg.norm(c - (a + t[:, None] * ab), axis=1)

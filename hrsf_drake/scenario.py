@@ -101,8 +101,8 @@ class HumanConfig:
     # Probability that the worker sits (on a stool) rather than stands at the block.
     sitting_probability: float = 0.0
     # Cooperation: the worker walks elsewhere in the shared workspace and works there.
-    cooperation_spot: list[float] = dataclasses.field(default_factory=lambda: [2.4, 1.4])
-    cooperation_jitter: float = 0.15
+    cooperation_spot: list[float] = dataclasses.field(default_factory=lambda: [2.45, 1.2])
+    cooperation_jitter: float = 0.08
     # Sample period (s) of the scripted joint trajectory.
     sample_period: float = 0.02
 
@@ -126,8 +126,8 @@ class HumanConfig:
 class TimeScalerConfig:
     """The speed override on the planned path (systems/trajectory_time_scaler.py)."""
 
-    # Update period (s) of the path parameter s.
-    period: float = 0.001
+    # Update period (s) of the path parameter s (the controller's reference is held in between).
+    period: float = 0.002
     # Bound on |s_ddot| (1/s^2): from full speed to standstill takes 1/a seconds.
     max_path_acceleration: float = 5.0
     # Grid step (s of path) of the precomputed speed table g(s).
@@ -198,6 +198,10 @@ class PerceptionConfig:
     fps: float = 30.0
     # Full field of view (deg) of the colour image the methods see (D435i RGB: 69.4 x 42.5).
     fov_deg: list[float] = dataclasses.field(default_factory=lambda: [69.4, 42.5])
+    # Scale factors on every method preset's latency t_Lat-Max and error bound (1: the paper's), to
+    # ask what faster or more accurate perception would buy.
+    latency_scale: float = 1.0
+    error_scale: float = 1.0
     # Fractions of each method's per-axis error bound used as bias (per run) and noise (per frame).
     bias_fraction: float = 0.5
     noise_fraction: float = 0.5
@@ -213,6 +217,10 @@ class PerceptionConfig:
         for name in ("bias_fraction", "noise_fraction", "dropout_probability"):
             value = getattr(self, name)
             require(0 <= value <= 1, name, f"must be in [0, 1], got {value}")
+        for name in ("latency_scale", "error_scale"):
+            value = getattr(self, name)
+            require(math.isfinite(value) and 0 <= value <= 10, name,
+                    f"must be in [0, 10], got {value}")
         require(0.005 <= self.surface_spacing <= 0.2, "surface_spacing",
                 f"must be in [0.005, 0.2] m, got {self.surface_spacing}")
 
@@ -249,7 +257,8 @@ class ScannerConfig:
 class MonitorConfig:
     """The ground-truth SafetyMonitor beside the loop (systems/safety_monitor.py)."""
 
-    period: float = 0.01
+    # Sample period (s): a hand at 2 m/s moves 4 cm between samples.
+    period: float = 0.02
     # A speed above z_dot_max by more than this fraction counts (tracking ripple is not a fault).
     speed_tolerance: float = 0.05
     # Only robot-human pairs closer than this (m) are measured exactly (others are far anyway).

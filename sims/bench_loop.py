@@ -76,7 +76,7 @@ def block_costs(setup, calls: int) -> dict[str, float]:
                                                  calls)
     costs["protective_hull (capsules)"] = per_call(
         lambda i: (move(i), capsule_port.Eval(hull_context)), calls)
-    costs["fix input only (subtracted above? no: reported for reference)"] = per_call(move, calls)
+    costs["fix_input"] = per_call(move, calls)
 
     parameters = SsmParameters(latency=0.8, stopping_time=0.2, robot_latency=0.003,
                                robot_speed=1.6, intrusion=0.0,
@@ -119,7 +119,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--method", default="oracle_body_part_segmentation")
     args = parser.parse_args(argv)
     name = "quick" if args.quick else "default"
-    scenario = load_scenario(filename=SCENARIO_FILE, scenario_name=name)
+    # --quick times the first seconds of the quick scenario's cycle only.
+    scenario = load_scenario(filename=SCENARIO_FILE, scenario_name=name,
+                             scenario_text="{simulation: {max_time: 4.0}}" if args.quick else "")
     setup = prepare_study(scenario)
     duration = 3.0 if args.quick else min(20.0, setup.path.nominal_duration)
     baseline = nominal_realtime_factor(scenario, setup, duration)
@@ -128,12 +130,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"scenario {name!r}, method {args.method}")
     print(f"real-time factor, nominal Diagram (plant + controller, baseline): {baseline:6.2f}")
     print(f"real-time factor, whole HRSF loop with oracle perception:        {loop:6.2f} "
-          f"({run.simulated_time:.1f} s simulated in {run.wall_time:.1f} s)")
+          f"({run.simulated_time:.1f} s simulated in {run.wall_time:.1f} s, monitors included)")
     print(f"ratio loop / baseline: {loop / baseline:.3f}")
     print("\ncost per call (median of 5 batches), and as a share of one 1 ms robot control step:")
     calls = 200 if args.quick else 2000
     for block, cost in block_costs(setup, calls).items():
-        if block.startswith("fix input"):
+        if block == "fix_input":
             print(f"  {'(FixValue of the input alone)':<34}{cost * 1e6:8.1f} us")
             continue
         print(f"  {block:<34}{cost * 1e6:8.1f} us  {cost / 1e-3:6.1%}")

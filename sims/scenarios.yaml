@@ -33,3 +33,8 @@ quick:
     collaboration_time: [3.0, 4.0]
   simulation:
     max_time: 60.0
+
+# What faster perception would buy: every method's latency at a fifth of the paper's.
+fast_perception:
+  perception:
+    latency_scale: 0.2

@@ -60,3 +60,18 @@ def test_loading_does_not_mutate_the_defaults():
     before = dataclasses.asdict(Scenario())
     load_scenario(scenario_text="{path: {home: [1, 1, 1, 1, 1, 1, 1]}}")
     assert dataclasses.asdict(Scenario()) == before
+
+
+def test_every_named_scenario_simulates():
+    """Each scenario of the file builds its study and runs a second of the loop."""
+    import yaml
+    from hrsf_drake.diagrams.hrsf_screwing import prepare_study
+    from hrsf_drake.diagrams.screwing_runs import simulate_screwing
+    from hrsf_drake.safety_methods import parse_method
+    for name in yaml.safe_load(SCENARIO_FILE.read_text()):
+        scenario = load_scenario(filename=SCENARIO_FILE, scenario_name=name,
+                                 scenario_text="{simulation: {max_time: 1.0}}")
+        run = simulate_screwing(prepare_study(scenario),
+                                parse_method("oracle_body_part_segmentation"), seed=0)
+        assert run.simulated_time == pytest.approx(1.0), name
+        assert not run.finished
