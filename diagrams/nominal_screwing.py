@@ -9,6 +9,10 @@ from __future__ import annotations
 
 import dataclasses
 
+import time
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource, VectorLogSink
 
@@ -48,3 +52,27 @@ def build_nominal_screwing_diagram(scenario: Scenario, path: ScrewingPath) -> No
     diagram = builder.Build()
     diagram.set_name("nominal_screwing")
     return NominalScrewingDiagram(diagram, robot, control, state_log)
+
+
+@dataclasses.dataclass
+class NominalRun:
+    times: np.ndarray
+    q: np.ndarray  # 7 x N joint positions
+    wall_time: float  # s spent in AdvanceTo
+
+
+def simulate_nominal(scenario: Scenario, path: ScrewingPath, end_time: float) -> NominalRun:
+    """Runs the nominal Diagram from home to `end_time` (s) and returns the logged joints."""
+    parts = build_nominal_screwing_diagram(scenario, path)
+    simulator = Simulator(parts.diagram)
+    context = simulator.get_mutable_context()
+    plant = parts.robot.plant
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), parts.robot.model.iiwa,
+                       path.home)
+    simulator.set_target_realtime_rate(scenario.simulation.target_realtime_rate)
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(end_time)
+    wall = time.perf_counter() - start
+    log = parts.state_log.FindLog(context)
+    return NominalRun(log.sample_times().copy(), log.data()[:7].copy(), wall)

@@ -65,10 +65,16 @@ class RobotModel:
     model: CellModel
 
 
-def make_robot_model() -> RobotModel:
+def standalone_plant() -> tuple[MultibodyPlant, SceneGraph]:
+    """A continuous MultibodyPlant registered with its own SceneGraph, outside any Diagram."""
     scene_graph = SceneGraph()
     plant = MultibodyPlant(0.0)
     plant.RegisterAsSourceForSceneGraph(scene_graph)
+    return plant, scene_graph
+
+
+def make_robot_model() -> RobotModel:
+    plant, scene_graph = standalone_plant()
     model = add_robot_and_cell(plant)
     plant.Finalize()
     return RobotModel(plant, scene_graph, model)

@@ -41,6 +41,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
 from hrsf_drake import model_paths
+from hrsf_drake.cell_model import standalone_plant
 from hrsf_drake.body_regions import BodyRegion, region_of_geometry
 
 MODEL_NAME = "mannequin"
@@ -158,9 +159,7 @@ class MannequinModel:
 
 
 def make_mannequin_model() -> MannequinModel:
-    scene_graph = SceneGraph()
-    plant = MultibodyPlant(0.0)
-    plant.RegisterAsSourceForSceneGraph(scene_graph)
+    plant, scene_graph = standalone_plant()
     instance = add_mannequin(plant, scene_graph)
     plant.Finalize()
     return MannequinModel(plant, scene_graph, instance)

@@ -19,11 +19,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
 
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.diagrams.hrsf_screwing import prepare_study
-from hrsf_drake.diagrams.nominal_screwing import build_nominal_screwing_diagram
+from hrsf_drake.diagrams.nominal_screwing import simulate_nominal
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
 from hrsf_drake.safety_methods import parse_method
@@ -36,16 +35,7 @@ SCENARIO_FILE = Path(__file__).resolve().parent / "scenarios.yaml"
 
 
 def nominal_realtime_factor(scenario: Scenario, setup, duration: float) -> float:
-    parts = build_nominal_screwing_diagram(scenario, setup.path)
-    simulator = Simulator(parts.diagram)
-    context = simulator.get_mutable_context()
-    plant = parts.robot.plant
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), parts.robot.model.iiwa,
-                       setup.path.home)
-    simulator.Initialize()
-    start = time.perf_counter()
-    simulator.AdvanceTo(duration)
-    return duration / (time.perf_counter() - start)
+    return duration / simulate_nominal(scenario, setup.path, duration).wall_time
 
 
 def per_call(fn, calls: int) -> float:

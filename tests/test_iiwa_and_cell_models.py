@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.geometry import SceneGraph
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder

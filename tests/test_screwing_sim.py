@@ -12,7 +12,7 @@ import pytest
 
 from conftest import ROOT, load_sim
 from hrsf_drake.diagrams.hrsf_screwing import prepare_study
-from hrsf_drake.diagrams.nominal_screwing import build_nominal_screwing_diagram
+from hrsf_drake.diagrams.nominal_screwing import simulate_nominal
 from hrsf_drake.metrics import measure_cycle_time
 from hrsf_drake.safety_methods import DEFAULT_METHODS
 from hrsf_drake.scenario import load_scenario
@@ -66,19 +66,10 @@ def test_quick_run_writes_summary_csvs_plots_and_the_diagram(quick_run):
 
 def test_nominal_diagram_follows_the_planned_timing():
     """The first Diagram (no worker, no safety logic) still tracks the nominal trajectory."""
-    from pydrake.systems.analysis import Simulator
-    import numpy as np
     scenario = load_scenario(filename=SCENARIOS, scenario_name="quick")
     setup = prepare_study(scenario)
-    parts = build_nominal_screwing_diagram(scenario, setup.path)
-    simulator = Simulator(parts.diagram)
-    context = simulator.get_mutable_context()
-    plant = parts.robot.plant
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), parts.robot.model.iiwa,
-                       setup.path.home)
-    simulator.AdvanceTo(setup.path.nominal_duration + 0.5)
-    log = parts.state_log.FindLog(context)
-    cycle = measure_cycle_time(log.sample_times(), log.data()[:7], setup.path.home)
+    run = simulate_nominal(scenario, setup.path, setup.path.nominal_duration + 0.5)
+    cycle = measure_cycle_time(run.times, run.q, setup.path.home)
     assert cycle.returned_home
     assert cycle.duration == pytest.approx(setup.path.nominal_duration, abs=0.1)
 
