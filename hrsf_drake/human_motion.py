@@ -9,20 +9,21 @@
    at a bench), until the end of the run.
 
 Every random choice (start point, walking speed, timing, postures, reach targets) is drawn once from
-the run's seed when the script is made, so that a seed repeats a run exactly. The result is sampled
-on a fixed grid and turned into a C1-smooth trajectory of the mannequin's joint positions, in the
-order of `mannequin.joint_names()` (which is the mannequin plant's position order).
+the run's seed when the script is made, so that a seed repeats a run exactly. The result is the
+mannequin's joint positions sampled on a fixed grid, in the order of `mannequin.joint_names()`
+(`systems.human_motion.mannequin_position_order` maps it onto a plant's position vector), and
+interpolated linearly between the samples: plain arrays, a few MB for a whole run.
 
-Drake trajectories only (PiecewisePolynomial); no Diagram.
+Plain numpy: no Drake.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
-from pydrake.trajectories import PiecewisePolynomial
 
 from hrsf_drake.mannequin import SITTING, joint_names
 from hrsf_drake.scenario import HumanConfig
@@ -61,7 +62,7 @@ class _Keyframe:
     posture: dict[str, float]
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, eq=False)
 class HumanScript:
     """The sampled script: joint positions (T x n) in `JOINTS` order, and the phase per sample."""
 
@@ -74,11 +75,26 @@ class HumanScript:
     sitting: bool
     seed: int
 
-    def trajectory(self) -> PiecewisePolynomial:
-        """q(t): cubic Hermite through the samples with central-difference slopes (C1)."""
-        q = self.positions.T
-        qdot = np.gradient(q, self.times, axis=1)
-        return PiecewisePolynomial.CubicHermite(self.times, q, qdot)
+    @functools.cached_property
+    def velocities(self) -> np.ndarray:
+        """Joint velocities (T x n) at the samples, by central differences."""
+        return np.gradient(self.positions, self.times, axis=0)
+
+    def sample(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """q(t) and v(t): linear interpolation between the samples (held after the end, with zero
+        velocity)."""
+        if t >= self.times[-1]:
+            return self.positions[-1].copy(), np.zeros(self.positions.shape[1])
+        t = max(t, 0.0)
+        k = min(int(np.searchsorted(self.times, t, side="right")) - 1, len(self.times) - 2)
+        u = (t - self.times[k]) / (self.times[k + 1] - self.times[k])
+        q = (1.0 - u) * self.positions[k] + u * self.positions[k + 1]
+        v = (1.0 - u) * self.velocities[k] + u * self.velocities[k + 1]
+        return q, v
+
+    @property
+    def end_time(self) -> float:
+        return float(self.times[-1])
 
     def phase_at(self, t: float) -> int:
         if t < self.collaboration_start:

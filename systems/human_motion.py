@@ -53,8 +53,6 @@ class HumanMotion(LeafSystem):
         if not period > 0:
             raise ValueError(f"period must be > 0 s, got {period}")
         self._script = script
-        self._trajectory = script.trajectory()
-        self._velocity = self._trajectory.derivative(1)
         self._order = np.asarray(position_order, dtype=int)
         n = len(self._order)
         if sorted(self._order) != list(range(len(JOINTS))):
@@ -76,9 +74,7 @@ class HumanMotion(LeafSystem):
 
     def sample(self, t: float) -> np.ndarray:
         """[q; v; phase] of the script at time t (positions in the model instance's order)."""
-        end = self._trajectory.end_time()
-        q = self._trajectory.value(min(t, end)).ravel()
-        v = self._velocity.value(t).ravel() if t < end else np.zeros_like(q)
+        q, v = self._script.sample(t)
         return np.concatenate([q[self._order], v[self._order], [self._script.phase_at(t)]])
 
     def _update(self, context, discrete_state):

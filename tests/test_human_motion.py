@@ -87,7 +87,7 @@ def test_system_outputs_the_script_in_the_plants_order(plant):
     update = system.EvalUniquePeriodicDiscreteUpdate(context)
     context.SetDiscreteState(update.get_vector().CopyToVector())
     q = system.GetOutputPort("human_position").Eval(context)
-    values = script.trajectory().value(t).ravel()
+    values, _ = script.sample(t)
     expected = pose_vector(plant, instance, **{n: float(v) for n, v in zip(JOINTS, values)})
     np.testing.assert_allclose(q, expected, atol=1e-12)
     assert system.GetOutputPort("phase").Eval(context)[0] == script.phase_at(t)
