@@ -113,9 +113,11 @@ class Timing:
 
 @dataclasses.dataclass
 class HrsfScrewingDiagram:
+    """One safety approach's Diagram; each run of it gets its own Context (`new_context`)."""
+
     diagram: Diagram
     method: SafetyMethod
-    seed: int
+    scenario: Scenario
     robot: RobotPlant
     control: JointController
     human_plant: MultibodyPlant
@@ -126,6 +128,21 @@ class HrsfScrewingDiagram:
     ssm_parameters: SsmParameters | None
     logs: dict[str, VectorLogSink]
     systems: dict[str, object]
+
+    def new_context(self, seed: int, home: np.ndarray):
+        """A Context for one run: the worker and the perception's errors drawn from `seed`, the
+        robot at `home`."""
+        context = self.diagram.CreateDefaultContext()
+        self.human_motion.set_script(
+            self.human_motion.GetMyMutableContextFromRoot(context),
+            make_human_script(self.scenario.human, seed,
+                              duration=self.scenario.simulation.max_time))
+        perception = self.systems.get("perception")
+        if isinstance(perception, OraclePerception):
+            perception.set_seed(perception.GetMyMutableContextFromRoot(context), seed)
+        plant = self.robot.plant
+        plant.SetPositions(plant.GetMyMutableContextFromRoot(context), self.robot.model.iiwa, home)
+        return context
 
 
 def _human_geometry_filter(scene_graph: SceneGraph, human_plant: MultibodyPlant, instance):
@@ -163,9 +180,10 @@ def oracle_processing_time(preset: MethodPreset, scenario: Scenario) -> float:
     return max(0.0, 0.5 * (preset.max_latency - scenario.safety.plc_delay))
 
 
-def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: int, *,
+def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: int = 0, *,
                                 bypass_limiter: bool = False) -> HrsfScrewingDiagram:
-    """The screwing Diagram for one safety approach and one seeded worker.
+    """The screwing Diagram for one safety approach; its default Context has the worker of `seed`
+    (`HrsfScrewingDiagram.new_context` makes one for any seed).
 
     `bypass_limiter` feeds the robot its full speed whatever the safety logic says (the safety
     logic still runs and is logged): for showing that the SafetyMonitor catches what it must.
@@ -185,9 +203,9 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     control = add_joint_controller(builder, robot, scenario.robot)
 
     # The worker.
-    script = make_human_script(scenario.human, seed) if scenario.human.enabled else None
-    if script is None:
+    if not scenario.human.enabled:
         raise ValueError("human.enabled: the HRSF screwing study needs the worker")
+    script = make_human_script(scenario.human, seed, duration=scenario.simulation.max_time)
     human_motion = builder.AddNamedSystem(
         "human_motion", HumanMotion(script, mannequin_position_order(human_plant, human),
                                     period=scenario.human.sample_period))
@@ -348,7 +366,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     diagram = builder.Build()
     diagram.set_name(f"hrsf_screwing_{method.name}")
     return HrsfScrewingDiagram(
-        diagram=diagram, method=method, seed=seed, robot=robot, control=control,
+        diagram=diagram, method=method, scenario=scenario, robot=robot, control=control,
         human_plant=human_plant, human_motion=human_motion, scaler=scaler,
         safety_monitor=safety_monitor, timing=timing, ssm_parameters=ssm_parameters, logs=logs,
         systems=systems)

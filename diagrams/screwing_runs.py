@@ -83,15 +83,18 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
                       bypass_limiter: bool = False,
                       parts: HrsfScrewingDiagram | None = None) -> ScrewingRun:
     """Runs one screwing cycle with `method` and the worker drawn from `seed`, until the robot is
-    back home (plus the settle time) or the scenario's max_time."""
+    back home (plus the settle time) or the scenario's max_time.
+
+    `parts` (a Diagram of `method` built earlier) is reused with a new Context: building a Diagram
+    costs time, and pydrake never frees one that holds Python systems.
+    """
     scenario = setup.scenario
     if parts is None:
         parts = build_hrsf_screwing_diagram(setup, method, seed, bypass_limiter=bypass_limiter)
-    simulator = Simulator(parts.diagram)
+    elif parts.method != method:
+        raise ValueError(f"the Diagram given is for {parts.method.name}, not {method.name}")
+    simulator = Simulator(parts.diagram, parts.new_context(seed, setup.path.home))
     context = simulator.get_mutable_context()
-    plant = parts.robot.plant
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), parts.robot.model.iiwa,
-                       setup.path.home)
     simulator.set_target_realtime_rate(scenario.simulation.target_realtime_rate)
     finished_port = parts.scaler.GetOutputPort("finished")
     scaler_context = parts.scaler.GetMyContextFromRoot(context)

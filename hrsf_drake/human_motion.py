@@ -75,6 +75,9 @@ class HumanScript:
     sitting: bool
     seed: int
 
+    def __deepcopy__(self, memo):
+        return self  # immutable (its arrays are never written)
+
     @functools.cached_property
     def velocities(self) -> np.ndarray:
         """Joint velocities (T x n) at the samples, by central differences."""

@@ -139,10 +139,11 @@ def run(*, scenario: Scenario, methods: list[str] | tuple[str, ...] = DEFAULT_ME
     bar = _Progress(len(parsed) * repetitions, progress)
     summaries = []
     for method in parsed:
+        parts = build_hrsf_screwing_diagram(setup, method)
         runs = []
         for k in range(repetitions):
             bar.step(f"{method.name} seed {seed + k}")
-            runs.append(simulate_screwing(setup, method, seed + k))
+            runs.append(simulate_screwing(setup, method, seed + k, parts=parts))
             bar.advance(f"{method.name} seed {seed + k}")
         summaries.append(MethodSummary(method, runs))
     result = StudyResult(scenario_name, summaries, files, time.perf_counter() - start)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hrsf_drake.human_motion import JOINTS, HumanScript
@@ -42,24 +43,26 @@ class HumanMotion(LeafSystem):
     - ``human_position`` (n): q alone (for MultibodyPositionToGeometryPose and ground truth).
     - ``phase`` (1): 0 coexistence, 1 collaboration, 2 cooperation (`human_motion.PHASES`).
 
-    The script (`human_motion.make_human_script`) is drawn from its seed when it is made; this system
-    samples it every `period` seconds (a periodic discrete update; the outputs are held between
-    samples), so its outputs depend on time alone. After the script's end the last pose is held
-    with zero velocity.
+    The script (`human_motion.make_human_script`, drawn from its seed when it is made) is a
+    parameter of the Context (`set_script` gives another Context another worker); this system
+    samples it every `period` seconds (a periodic discrete update, and once at initialization; the
+    outputs are held between samples), so its outputs depend on time alone. After the script's end
+    the last pose is held with zero velocity.
     """
 
     def __init__(self, script: HumanScript, position_order: np.ndarray, *, period: float):
         super().__init__()
         if not period > 0:
             raise ValueError(f"period must be > 0 s, got {period}")
-        self._script = script
         self._order = np.asarray(position_order, dtype=int)
         n = len(self._order)
         if sorted(self._order) != list(range(len(JOINTS))):
             raise ValueError("position_order must be a permutation of the script's joints")
         self._n = n
+        self._script_index = self.DeclareAbstractParameter(AbstractValue.Make(script))
         # State: [q; v; phase] at the latest sample.
-        self._state = self.DeclareDiscreteState(self.sample(0.0))
+        self._state = self.DeclareDiscreteState(self._sample(script, 0.0))
+        self.DeclareInitializationDiscreteUpdateEvent(self._update)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         ticket = {self.xd_ticket()}
         self.DeclareVectorOutputPort("human_state", 2 * n, self._calc_state,
@@ -68,17 +71,21 @@ class HumanMotion(LeafSystem):
                                      prerequisites_of_calc=ticket)
         self.DeclareVectorOutputPort("phase", 1, self._calc_phase, prerequisites_of_calc=ticket)
 
-    @property
-    def script(self) -> HumanScript:
-        return self._script
+    def script(self, context) -> HumanScript:
+        return context.get_abstract_parameter(self._script_index).get_value()
 
-    def sample(self, t: float) -> np.ndarray:
+    def set_script(self, context, script: HumanScript) -> None:
+        """Gives this Context another worker (takes effect at the simulator's initialization)."""
+        context.get_mutable_abstract_parameter(self._script_index).set_value(script)
+
+    def _sample(self, script: HumanScript, t: float) -> np.ndarray:
         """[q; v; phase] of the script at time t (positions in the model instance's order)."""
-        q, v = self._script.sample(t)
-        return np.concatenate([q[self._order], v[self._order], [self._script.phase_at(t)]])
+        q, v = script.sample(t)
+        return np.concatenate([q[self._order], v[self._order], [script.phase_at(t)]])
 
     def _update(self, context, discrete_state):
-        discrete_state.get_mutable_vector().SetFromVector(self.sample(context.get_time()))
+        discrete_state.get_mutable_vector().SetFromVector(
+            self._sample(self.script(context), context.get_time()))
 
     def _x(self, context) -> np.ndarray:
         return context.get_discrete_state(self._state).get_value()

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from pydrake.common.value import AbstractValue
 from pydrake.geometry import Role
 from pydrake.math import RigidTransform
 from pydrake.multibody.tree import BodyIndex
@@ -100,9 +101,7 @@ class OraclePerception(PerceptionPipeline):
         self._instance = mannequin.instance
         self._camera = camera
         self._error = error
-        self._seed = int(seed)
-        rng = np.random.default_rng([self._seed, 0])
-        self._bias = rng.uniform(-1, 1, 3) * error.bias_fraction * np.array(error.bound)
+        self._seed_index = self.DeclareAbstractParameter(AbstractValue.Make(int(seed)))
 
         inspector = mannequin.scene_graph.model_inspector()
         bodies, points_B, regions = [], [], []
@@ -146,9 +145,21 @@ class OraclePerception(PerceptionPipeline):
             regions.extend([region] * len(p_B))
         return np.vstack(points), regions
 
+    def seed(self, context) -> int:
+        return context.get_abstract_parameter(self._seed_index).get_value()
+
+    def set_seed(self, context, seed: int) -> None:
+        """Draws this Context's errors from another seed."""
+        context.get_mutable_abstract_parameter(self._seed_index).set_value(int(seed))
+
+    def _bias(self, seed: int) -> np.ndarray:
+        bound = np.array(self._error.bound)
+        return np.random.default_rng([seed, 0]).uniform(-1, 1, 3) * self._error.bias_fraction * bound
+
     def _process(self, context, capture_time: float) -> FrameResult:
         frame_index = int(round(capture_time / self.frame_period))
-        rng = np.random.default_rng([self._seed, 1, frame_index])
+        seed = self.seed(context)
+        rng = np.random.default_rng([seed, 1, frame_index])
         if rng.random() < self._error.dropout_probability:
             return FrameResult(PerceptionStatus.FAILED, message="frame dropped (error model)")
         hull = hull_math.check_cuboid(self._hull_port.Eval(context))
@@ -172,10 +183,11 @@ class OraclePerception(PerceptionPipeline):
         bound = np.array(self._error.bound)
         sigma = self._error.noise_fraction * bound
         X_WC = self._camera.X_WC
+        bias = self._bias(seed)
         results = []
         for region, p_W in chosen:
             p_C = X_WC.inverse().multiply(p_W)
-            error = np.clip(self._bias + rng.normal(0.0, 1.0, 3) * sigma, -bound, bound)
+            error = np.clip(bias + rng.normal(0.0, 1.0, 3) * sigma, -bound, bound)
             p_C = p_C + error
             results.append((region, X_WC.multiply(p_C), float(p_C[2]), 1.0))
         return FrameResult(PerceptionStatus.OK, tuple(results))

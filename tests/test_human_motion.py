@@ -80,8 +80,11 @@ def test_sitting_lowers_the_pelvis_at_the_block():
 def test_system_outputs_the_script_in_the_plants_order(plant):
     plant, instance = plant
     script = make_human_script(CONFIG, 2, duration=30)
-    system = HumanMotion(script, mannequin_position_order(plant, instance), period=0.02)
+    system = HumanMotion(make_human_script(CONFIG, 5, duration=30),
+                         mannequin_position_order(plant, instance), period=0.02)
     context = system.CreateDefaultContext()
+    system.set_script(context, script)
+    assert system.script(context) is script
     t = 6.0
     context.SetTime(t)
     update = system.EvalUniquePeriodicDiscreteUpdate(context)
