@@ -230,13 +230,19 @@ def peak_force_at_speed(speed: float, mu: float, spring_constant: float) -> floa
     return speed * math.sqrt(mu * _k_si(spring_constant))
 
 
+# The contact area (cm^2) for which Table A.3's effective spring constants are calibrated, "about 1 cm^2"
+# (S-H; Table A.2's pressures were measured with a 1.4 x 1.4 cm probe). A larger area is
+# non-conservative in the formulas below.
+REFERENCE_CONTACT_AREA = 1.0
+
+
 @dataclasses.dataclass(frozen=True)
 class PflRobot:
     """The robot data that PFL needs: M, m_L and the contact area A of the part that can hit."""
 
     moving_mass: float  # M, kg
     payload: float  # m_L, kg
-    contact_area: float = 1.0  # A, cm^2. Table A.2 pressures were measured with a 1.4 x 1.4 cm probe.
+    contact_area: float = REFERENCE_CONTACT_AREA  # A, cm^2
 
     def __post_init__(self):
         robot_effective_mass(self.moving_mass, self.payload)  # validates M and m_L

@@ -6,6 +6,9 @@
   gets more speed than the table allows anywhere.
 - `iso`: derived from the ISO/TS 15066 formulas (`iso15066.allowed_speed`) for the authored iiwa and
   its screwdriver, for quasi-static contact as the paper does (the more conservative limits).
+- `simulated`: the simulated counterpart of the paper's table, measured by `sims/contact_forces.py`
+  (the largest swept speed at which both contact experiments stay inside Table A.2) and committed
+  as `models/presets/simulated_speeds.json` (`SIMULATED_PRESET_PATH`).
 
 A body point with no region (a whole-body method) gets the preset's most restrictive speed.
 
@@ -20,7 +23,7 @@ import math
 from collections.abc import Mapping
 from pathlib import Path
 
-from hrsf_drake import iso15066
+from hrsf_drake import iso15066, model_paths
 from hrsf_drake.body_regions import BodyRegion
 
 R = BodyRegion
@@ -120,7 +123,24 @@ def iso_preset(robot: iso15066.PflRobot | None = None,
                f"A = {robot.contact_area:g} cm^2")
 
 
-PRESET_NAMES = ("paper", "iso")
+# Where the simulated preset lives, relative to the models package (`model_paths.models_dir()`).
+SIMULATED_PRESET_PATH = Path("presets") / "simulated_speeds.json"
+
+
+def simulated_preset_file() -> Path:
+    return model_paths.models_dir() / SIMULATED_PRESET_PATH
+
+
+def simulated_preset() -> SpeedPreset:
+    """The preset that `sims/contact_forces.py` measured and wrote (`--write-preset`)."""
+    path = simulated_preset_file()
+    if not path.is_file():
+        raise ValueError(f"the simulated speed preset {path} does not exist; run "
+                         "`python sims/contact_forces.py --write-preset` to measure it")
+    return SpeedPreset.load(path)
+
+
+PRESET_NAMES = ("paper", "iso", "simulated")
 
 
 def preset_by_name(name: str) -> SpeedPreset:
@@ -129,6 +149,8 @@ def preset_by_name(name: str) -> SpeedPreset:
         return paper_preset()
     if name == "iso":
         return iso_preset()
+    if name == "simulated":
+        return simulated_preset()
     if name.endswith(".json"):
         return SpeedPreset.load(name)
     raise ValueError(f"unknown speed preset {name!r}; expected one of {PRESET_NAMES} or a .json file")

@@ -1,0 +1,12 @@
+# Named configurations of the contact-force study (sims/contact_forces.py --scenario_name NAME).
+# Every field has a default in hrsf_drake/contact_study.py (ContactStudyConfig); an entry names only
+# what it changes.
+
+# The full study: every region, both experiments, eleven speeds from 25 to 500 mm/s, 3 repeats.
+default: {}
+
+# A smoke test (--quick): two regions, two speeds, the nominal run only.
+quick:
+  regions: [hands, chest]
+  speeds_mm_s: [100.0, 300.0]
+  repeats: 1
