@@ -161,7 +161,8 @@ def add_specimen(plant: MultibodyPlant, region: BodyRegion, contact: Contact, *,
     SceneGraph): its surface at `p_WC`, facing the tool that moves along `u_W`.
 
     Transient: a free body of Table A.3's effective mass m_H on a frictionless prismatic joint along
-    `u_W`, at rest at joint position 0. Quasi-static: welded in place (rigidly backed).
+    `u_W`, at rest at joint position 0, without gravity (the rest of the body carries its weight;
+    the ISO model has none). Quasi-static: welded in place (rigidly backed).
     """
     if plant.is_finalized():
         raise RuntimeError("add_specimen() must be called before plant.Finalize()")
@@ -187,6 +188,7 @@ def add_specimen(plant: MultibodyPlant, region: BodyRegion, contact: Contact, *,
         joint_name = f"{model_name}_recoil"
         plant.AddJoint(PrismaticJoint(joint_name, frame, body.body_frame(),
                                       X_WG.rotation().inverse() @ u))
+        plant.set_gravity_enabled(instance, False)
     else:
         plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WG)
     return Specimen(region=region, contact=contact, part=part, body_name=body.name(),

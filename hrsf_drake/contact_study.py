@@ -227,6 +227,7 @@ class RunOutcome:
     stop_time: float  # s (NaN: no stop)
     peak_torque: float  # N m, the largest external joint torque sampled
     contact_time: float  # s, the nominal moment of contact
+    approach_speed: float  # m/s, the TCP's actual speed along the line just before the contact
     time_step: float  # s
     reflected_mass: float  # kg, the robot's, along the motion at the contact pose
     lateral_offset: float  # m, of the contact point from the nominal

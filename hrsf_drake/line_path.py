@@ -27,6 +27,10 @@ from hrsf_drake import cell_model
 from hrsf_drake.screwing_path import solve_tcp_ik
 
 DEFAULT_SPACING = 0.005  # m between inverse-kinematics samples
+# The samples' tolerances: the IK cost pulls each sample to the edge of its tolerance box nearest
+# the previous sample, and over a 5 mm spacing 0.1 mm of that is a 4 % error of the TCP speed.
+POSITION_TOLERANCE = 1e-7  # m
+ANGLE_TOLERANCE = 1e-6  # rad
 
 
 @dataclasses.dataclass(frozen=True)
@@ -82,7 +86,8 @@ def plan_line_path(plant: MultibodyPlant, *, p_start, direction, length: float, 
     q = np.asarray(q_guess, dtype=float)
     samples = []
     for i, s in enumerate(s_samples):
-        q = solve_tcp_ik(plant, context, p_WT=p0 + s * u, z_W=u, q_guess=q, name=f"{name}[{i}]")
+        q = solve_tcp_ik(plant, context, p_WT=p0 + s * u, z_W=u, q_guess=q, name=f"{name}[{i}]",
+                         position_tolerance=POSITION_TOLERANCE, angle_tolerance=ANGLE_TOLERANCE)
         samples.append(q)
     q_of_s = PiecewisePolynomial.CubicWithContinuousSecondDerivatives(
         s_samples, np.column_stack(samples), periodic_end_condition=False)

@@ -105,14 +105,19 @@ def segment_duration(q_from: np.ndarray, q_to: np.ndarray, velocity_limits: np.n
 
 
 def solve_tcp_ik(plant: MultibodyPlant, context, *, p_WT: np.ndarray, z_W: np.ndarray,
-                 q_guess: np.ndarray, name: str) -> np.ndarray:
-    """Joint positions that put the TCP at p_WT with the tool's z axis along z_W, nearest q_guess."""
+                 q_guess: np.ndarray, name: str,
+                 position_tolerance: float = IK_POSITION_TOLERANCE,
+                 angle_tolerance: float = IK_ANGLE_TOLERANCE) -> np.ndarray:
+    """Joint positions that put the TCP at p_WT with the tool's z axis along z_W, nearest q_guess.
+
+    The cost pulls the solution to the edge of the tolerances nearest q_guess, so a path sampled
+    finely (line_path) asks for tighter tolerances than the waypoints here."""
     tcp = plant.GetFrameByName(cell_model.TCP_FRAME)
     ik = InverseKinematics(plant, context, with_joint_limits=True)
-    tol = IK_POSITION_TOLERANCE
+    tol = position_tolerance
     ik.AddPositionConstraint(tcp, np.zeros(3), plant.world_frame(), p_WT - tol, p_WT + tol)
     ik.AddAngleBetweenVectorsConstraint(plant.world_frame(), z_W, tcp, np.array([0.0, 0.0, 1.0]),
-                                        0.0, IK_ANGLE_TOLERANCE)
+                                        0.0, angle_tolerance)
     prog = ik.get_mutable_prog()
     prog.AddQuadraticErrorCost(np.eye(len(q_guess)), q_guess, ik.q())
     prog.SetInitialGuess(ik.q(), q_guess)

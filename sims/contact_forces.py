@@ -138,9 +138,15 @@ def simulate_run(config: ContactStudyConfig, setup: ExperimentSetup, region: Bod
     stop_time_port = stop.GetOutputPort("stop_time")
     t_motion_end = parts.profile.duration
     t_limit = parts.contact_time + config.max_contact_time
+    tcp = plant.GetFrameByName(cell_model.TCP_FRAME)
+    approach = {"speed": math.nan}
 
     def ended(context) -> bool:
         t = context.get_time()
+        if t <= parts.contact_time:  # the TCP's speed along the line just before the contact
+            plant_context = plant.GetMyContextFromRoot(context)
+            approach["speed"] = float(tcp.CalcSpatialVelocityInWorld(plant_context).translational()
+                                      @ setup.path.direction)
         if t >= t_limit or t >= t_motion_end + config.settle_time:
             return True
         t_stop = stop_time_port.Eval(stop.GetMyContextFromRoot(context))[0]
@@ -176,7 +182,8 @@ def simulate_run(config: ContactStudyConfig, setup: ExperimentSetup, region: Bod
         pressure_measured=peak_pressure > 0.0 or peak_force == 0.0,
         stopped=not math.isnan(stop_time), stop_time=stop_time,
         peak_torque=float(np.max(stop.GetOutputPort("peak_torque").Eval(stop_context))),
-        contact_time=parts.contact_time, time_step=h, reflected_mass=mass,
+        contact_time=parts.contact_time, approach_speed=approach["speed"], time_step=h,
+        reflected_mass=mass,
         lateral_offset=float(np.linalg.norm(offset)), wall_time=time.perf_counter() - start)
 
 
