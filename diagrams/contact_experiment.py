@@ -20,7 +20,6 @@ import dataclasses
 
 import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, Role
-from pydrake.math import RotationMatrix
 from pydrake.multibody.plant import ContactModel, DiscreteContactApproximation
 from pydrake.systems.framework import Diagram, DiagramBuilder
 
@@ -39,21 +38,10 @@ from hrsf_drake.systems.torque_stop import ExternalTorqueStop
 START_MARGIN = 0.001
 
 
-@dataclasses.dataclass(frozen=True)
-class ExperimentRun:
-    """What distinguishes one run of an experiment."""
-
-    region: BodyRegion
-    contact: Contact
-    speed: float  # commanded TCP speed, m/s
-    time_step: float  # s
-    p_WC: np.ndarray  # nominal contact point on the path's line, m
-    lateral_offset: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(2))  # m
-    start_phase: float = 0.0  # in [0, 1): extra approach distance, in safety periods at speed
-
-
 @dataclasses.dataclass
 class ContactExperimentDiagram:
+    """The Diagram of one region and experiment; `prepare_run` sets a run up in a context."""
+
     diagram: Diagram
     robot: RobotPlant
     control: JointController
@@ -61,9 +49,17 @@ class ContactExperimentDiagram:
     motion: StoppablePathMotion
     torque_stop: ExternalTorqueStop
     monitor: ContactMonitor
+    path: LinePath
+    region: BodyRegion
+    contact: Contact
+    time_step: float  # s
+    s_contact: float  # m, the arc length of the nominal contact point on the path
+
+
+@dataclasses.dataclass(frozen=True)
+class RunTiming:
     profile: TrapezoidProfile
-    contact_time: float  # s, when the nominal reference reaches the contact point
-    q_start: np.ndarray  # the iiwa's initial joint positions
+    contact_time: float  # s, when the reference reaches the nominal contact point
 
 
 def approach_distance(config: ContactStudyConfig, speed: float, start_phase: float = 0.0) -> float:
@@ -74,27 +70,22 @@ def approach_distance(config: ContactStudyConfig, speed: float, start_phase: flo
             + START_MARGIN)
 
 
-def lateral_basis(u_W) -> np.ndarray:
-    """Two unit vectors (columns) perpendicular to `u_W`."""
-    R = RotationMatrix.MakeFromOneVector(np.asarray(u_W, dtype=float), 2).matrix()
-    return R[:, :2]
-
-
-def build_contact_experiment(config: ContactStudyConfig, path: LinePath,
-                             run: ExperimentRun) -> ContactExperimentDiagram:
-    """The Diagram of `run`: the iiwa following `path` (whose line passes through `run.p_WC`) at
-    `run.speed` into the specimen of `run.region`, with the torque stop and the ContactMonitor."""
+def build_contact_experiment(config: ContactStudyConfig, path: LinePath, *, region: BodyRegion,
+                             contact: Contact, time_step: float,
+                             p_WC) -> ContactExperimentDiagram:
+    """The Diagram of the iiwa following `path` (whose line passes through the nominal contact
+    point `p_WC`) into the specimen of `region` for `contact`, with the torque stop and the
+    ContactMonitor. Speed, start and the specimen's sideways offset are set per context by
+    `prepare_run`, so that one Diagram serves every run of the region and experiment."""
     builder = DiagramBuilder()
-    robot_config = dataclasses.replace(config.robot, time_step=run.time_step)
+    robot_config = dataclasses.replace(config.robot, time_step=time_step)
     robot = add_robot_plant(builder, robot_config)
     plant, scene_graph, iiwa = robot.plant, robot.scene_graph, robot.model.iiwa
     plant.set_discrete_contact_approximation(DiscreteContactApproximation.kSap)
     plant.set_contact_model(ContactModel.kHydroelasticWithFallback)
     probe_id = cx.add_contact_probe(plant, scene_graph, iiwa,
                                     contact_area_cm2=config.probe_area_cm2)
-    u_W = path.direction
-    p_WC = np.asarray(run.p_WC, dtype=float) + lateral_basis(u_W) @ np.asarray(run.lateral_offset)
-    specimen = cx.add_specimen(plant, run.region, run.contact, p_WC=p_WC, u_W=u_W,
+    specimen = cx.add_specimen(plant, region, contact, p_WC=p_WC, u_W=path.direction,
                                contact_area_cm2=config.probe_area_cm2)
     specimen_body = plant.GetBodyByName(specimen.body_name)
     cell_bodies = cx.instance_bodies(plant, robot.model.cell)
@@ -111,15 +102,11 @@ def build_contact_experiment(config: ContactStudyConfig, path: LinePath,
     plant.Finalize()
 
     control = add_joint_controller(builder, robot, robot_config)
-    s_contact = path.s_of_point(run.p_WC)
-    s_start = s_contact - approach_distance(config, run.speed, run.start_phase)
-    s_end = min(s_contact + config.overtravel, path.length)
-    if s_start < 0:
-        raise ValueError(f"the path starts {s_contact:.3f} m before the contact; the approach at "
-                         f"{run.speed} m/s needs {s_contact - s_start:.3f} m")
-    profile = TrapezoidProfile(s_start, s_end, run.speed, config.approach_acceleration)
+    s_contact = path.s_of_point(p_WC)
+    default_profile = TrapezoidProfile(0.0, path.length, 0.1, config.approach_acceleration)
     motion = builder.AddNamedSystem("path_motion", StoppablePathMotion(
-        path, profile, period=config.safety_period, stop_deceleration=config.stop_deceleration))
+        path, default_profile, period=config.safety_period,
+        stop_deceleration=config.stop_deceleration))
     builder.Connect(motion.GetOutputPort("desired_state"),
                     control.controller.get_input_port_desired_state())
     builder.Connect(motion.GetOutputPort("desired_acceleration"),
@@ -129,14 +116,32 @@ def build_contact_experiment(config: ContactStudyConfig, path: LinePath,
     builder.Connect(plant.get_generalized_contact_forces_output_port(iiwa),
                     torque_stop.GetInputPort("external_torque"))
     builder.Connect(torque_stop.GetOutputPort("stop"), motion.GetInputPort("stop"))
-
     monitor = builder.AddNamedSystem("contact_monitor", ContactMonitor(
-        {specimen.geometry_id: run.region}, run.time_step, partners=[probe_id]))
+        {specimen.geometry_id: region}, time_step, partners=[probe_id]))
     builder.Connect(plant.get_contact_results_output_port(),
                     monitor.GetInputPort("contact_results"))
     diagram = builder.Build()
-    diagram.set_name(f"contact_experiment_{run.contact.value}_{run.region.value}")
+    diagram.set_name(f"contact_experiment_{contact.value}_{region.value}")
     return ContactExperimentDiagram(
         diagram=diagram, robot=robot, control=control, specimen=specimen, motion=motion,
-        torque_stop=torque_stop, monitor=monitor, profile=profile,
-        contact_time=profile.time_at(s_contact), q_start=path.q(s_start))
+        torque_stop=torque_stop, monitor=monitor, path=path, region=region, contact=contact,
+        time_step=time_step, s_contact=s_contact)
+
+
+def prepare_run(parts: ContactExperimentDiagram, root_context, config: ContactStudyConfig, *,
+                speed: float, lateral_offset=(0.0, 0.0), start_phase: float = 0.0) -> RunTiming:
+    """Sets up one run in a fresh Diagram context: the approach at `speed` (m/s) from rest,
+    `start_phase` (in [0, 1)) safety periods further out, the specimen shifted sideways by
+    `lateral_offset` (m), the robot at rest at the start of the approach."""
+    s_start = parts.s_contact - approach_distance(config, speed, start_phase)
+    s_end = min(parts.s_contact + config.overtravel, parts.path.length)
+    if s_start < 0:
+        raise ValueError(f"the path starts {parts.s_contact:.3f} m before the contact; the "
+                         f"approach at {speed} m/s needs {parts.s_contact - s_start:.3f} m")
+    profile = TrapezoidProfile(s_start, s_end, speed, config.approach_acceleration)
+    parts.motion.set_profile(parts.motion.GetMyMutableContextFromRoot(root_context), profile)
+    plant = parts.robot.plant
+    plant_context = plant.GetMyMutableContextFromRoot(root_context)
+    plant.SetPositions(plant_context, parts.robot.model.iiwa, parts.path.q(s_start))
+    cx.set_specimen_offset(plant, plant_context, parts.specimen, lateral_offset)
+    return RunTiming(profile=profile, contact_time=profile.time_at(parts.s_contact))

@@ -129,11 +129,16 @@ class Specimen:
     body_name: str
     geometry_id: GeometryId
     compliance: body_compliance.RegionCompliance
-    mass: float  # kg, m_H (transient) or the part's nominal mass (welded)
+    mass: float  # kg, m_H of Table A.3
     # Contact point (where the tool's line meets the specimen's surface) and the tool's motion.
     p_WC: np.ndarray
     u_W: np.ndarray
-    joint_name: str | None  # the prismatic joint of a transient specimen
+    # The two prismatic joints that shift the specimen sideways (perpendicular to u_W, along the
+    # columns of `lateral_axes_W`), locked at the offset of a run, and the recoil joint along u_W
+    # of a transient specimen (None: the specimen is welded to its lateral mount).
+    lateral_joint_names: tuple[str, str]
+    lateral_axes_W: np.ndarray  # 3 x 2
+    recoil_joint_name: str | None
 
 
 def specimen_pose(region: BodyRegion, p_WC, u_W) -> RigidTransform:
@@ -154,15 +159,25 @@ def specimen_thickness(region: BodyRegion) -> float:
     return 2.0 * body_compliance.surface_distance(shape, body_compliance.contact_axis(shape))
 
 
+def lateral_basis(u_W) -> np.ndarray:
+    """Two unit vectors (columns, 3 x 2) perpendicular to `u_W`."""
+    return RotationMatrix.MakeFromOneVector(np.asarray(u_W, dtype=float), 2).matrix()[:, :2]
+
+
+_MOUNT_MASS = 1e-3  # kg, the bodies between the lateral joints
+
+
 def add_specimen(plant: MultibodyPlant, region: BodyRegion, contact: Contact, *, p_WC, u_W,
                  contact_area_cm2: float = iso15066.REFERENCE_CONTACT_AREA,
                  model_name: str = "specimen") -> Specimen:
     """Adds the specimen of `region` for `contact` to `plant` (not finalized, registered with a
     SceneGraph): its surface at `p_WC`, facing the tool that moves along `u_W`.
 
-    Transient: a free body of Table A.3's effective mass m_H on a frictionless prismatic joint along
-    `u_W`, at rest at joint position 0, without gravity (the rest of the body carries its weight;
-    the ISO model has none). Quasi-static: welded in place (rigidly backed).
+    The specimen hangs from two lateral prismatic joints (perpendicular to `u_W`), so that a run
+    can shift it sideways (`set_specimen_offset`, which locks them). Transient: below those, a
+    frictionless prismatic joint along `u_W` carries a body of Table A.3's effective mass m_H, at
+    rest at 0. Quasi-static: the specimen is welded to the lateral mount (rigidly backed). The
+    specimen has no gravity (the rest of the body carries its weight; the ISO model has none).
     """
     if plant.is_finalized():
         raise RuntimeError("add_specimen() must be called before plant.Finalize()")
@@ -173,6 +188,8 @@ def add_specimen(plant: MultibodyPlant, region: BodyRegion, contact: Contact, *,
     u = np.asarray(u_W, dtype=float)
     u = u / np.linalg.norm(u)
     X_WG = specimen_pose(region, p_WC, u)
+    R_GW = X_WG.rotation().inverse()
+    axes_W = lateral_basis(u)
     instance = plant.AddModelInstance(model_name)
     mass = iso15066.TABLE_A3[region].effective_mass
     body = plant.AddRigidBody(
@@ -180,20 +197,44 @@ def add_specimen(plant: MultibodyPlant, region: BodyRegion, contact: Contact, *,
         SpatialInertia(mass, np.zeros(3), UnitInertia.SolidSphere(0.05)))
     geometry_id = plant.RegisterCollisionGeometry(
         body, RigidTransform(), shape, part, body_compliance.human_proximity_properties(compliance))
-    plant.RegisterVisualGeometry(body, RigidTransform(), shape, part,
-                                 np.array(SPECIMEN_RGBA))
-    joint_name = None
+    plant.RegisterVisualGeometry(body, RigidTransform(), shape, part, np.array(SPECIMEN_RGBA))
+    parent = plant.AddFrame(FixedOffsetFrame(f"{model_name}_mount", plant.world_frame(), X_WG))
+    lateral_names = []
+    for i in range(2):
+        name = f"{model_name}_lateral_{i + 1}"
+        link = plant.AddRigidBody(f"{model_name}_mount_{i + 1}", instance, SpatialInertia(
+            _MOUNT_MASS, np.zeros(3), UnitInertia.SolidSphere(0.01)))
+        plant.AddJoint(PrismaticJoint(name, parent, link.body_frame(), R_GW @ axes_W[:, i]))
+        lateral_names.append(name)
+        parent = link.body_frame()
+    recoil_name = None
     if contact is Contact.TRANSIENT:
-        frame = plant.AddFrame(FixedOffsetFrame(f"{model_name}_mount", plant.world_frame(), X_WG))
-        joint_name = f"{model_name}_recoil"
-        plant.AddJoint(PrismaticJoint(joint_name, frame, body.body_frame(),
-                                      X_WG.rotation().inverse() @ u))
-        plant.set_gravity_enabled(instance, False)
+        recoil_name = f"{model_name}_recoil"
+        plant.AddJoint(PrismaticJoint(recoil_name, parent, body.body_frame(), R_GW @ u))
     else:
-        plant.WeldFrames(plant.world_frame(), body.body_frame(), X_WG)
+        plant.WeldFrames(parent, body.body_frame(), RigidTransform())
+    plant.set_gravity_enabled(instance, False)
     return Specimen(region=region, contact=contact, part=part, body_name=body.name(),
                     geometry_id=geometry_id, compliance=compliance, mass=mass,
-                    p_WC=np.asarray(p_WC, dtype=float), u_W=u, joint_name=joint_name)
+                    p_WC=np.asarray(p_WC, dtype=float), u_W=u,
+                    lateral_joint_names=tuple(lateral_names), lateral_axes_W=axes_W,
+                    recoil_joint_name=recoil_name)
+
+
+def set_specimen_offset(plant: MultibodyPlant, plant_context, specimen: Specimen,
+                        offset) -> None:
+    """Shifts the specimen sideways by `offset` (2 numbers, m, along `specimen.lateral_axes_W`)
+    and locks it there; a transient specimen's recoil joint is at rest at 0, free."""
+    offset = np.asarray(offset, dtype=float).reshape(2)
+    for name, value in zip(specimen.lateral_joint_names, offset):
+        joint = plant.GetJointByName(name)
+        joint.set_translation(plant_context, float(value))
+        joint.set_translation_rate(plant_context, 0.0)
+        joint.Lock(plant_context)
+    if specimen.recoil_joint_name is not None:
+        joint = plant.GetJointByName(specimen.recoil_joint_name)
+        joint.set_translation(plant_context, 0.0)
+        joint.set_translation_rate(plant_context, 0.0)
 
 
 def probe_side(contact_area_cm2: float) -> float:

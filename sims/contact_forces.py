@@ -47,7 +47,7 @@ from hrsf_drake.contact_study import (
     MAX_SPEED, ContactStudyConfig, RunOutcome, crossing_speed, judge, largest_passing_speed,
     limits_for, load_contact_study, run_perturbation, simulated_preset, time_step_for)
 from hrsf_drake.diagrams.contact_experiment import (
-    ExperimentRun, approach_distance, build_contact_experiment)
+    ContactExperimentDiagram, approach_distance, build_contact_experiment, prepare_run)
 from hrsf_drake.iso15066 import Contact
 from hrsf_drake.robot_data import iiwa_pfl_robot
 from hrsf_drake.screwing_path import PathPlanningError
@@ -110,43 +110,74 @@ def plan_experiment(config: ContactStudyConfig, contact: Contact) -> ExperimentS
 
 # --- one run ---
 
-def simulate_run(config: ContactStudyConfig, setup: ExperimentSetup, region: BodyRegion,
-                 speed: float, repeat: int = 0, *, time_step: float | None = None) -> RunOutcome:
-    """Simulates one contact of `region` at `speed` (m/s) and returns what the monitor measured.
+class ExperimentDiagrams:
+    """Builds the Diagram of each (experiment, region, time step) once and hands it out again:
+    runs differ only in their contexts (`prepare_run`). Rebuilding per run would also leak
+    memory: pydrake 1.51 never frees a Diagram that holds Python LeafSystems (drake issue 22515),
+    some 30 MB for a meshed specimen."""
+
+    def __init__(self, config: ContactStudyConfig):
+        self._config = config
+        self._setups: dict[Contact, ExperimentSetup] = {}
+        self._diagrams: dict[tuple, ContactExperimentDiagram] = {}
+
+    def setup(self, contact: Contact) -> ExperimentSetup:
+        if contact not in self._setups:
+            self._setups[contact] = plan_experiment(self._config, contact)
+        return self._setups[contact]
+
+    def time_step(self, contact: Contact, region: BodyRegion) -> float:
+        return time_step_for(self._config, region, contact,
+                             self.setup(contact).reflected_masses[region])
+
+    def diagram(self, contact: Contact, region: BodyRegion,
+                time_step: float | None = None) -> ContactExperimentDiagram:
+        h = self.time_step(contact, region) if time_step is None else time_step
+        key = (contact, region, h)
+        if key not in self._diagrams:
+            setup = self.setup(contact)
+            self._diagrams[key] = build_contact_experiment(
+                self._config, setup.path, region=region, contact=contact, time_step=h,
+                p_WC=setup.contact_points[region])
+        return self._diagrams[key]
+
+
+def simulate_run(config: ContactStudyConfig, experiments: ExperimentDiagrams, contact: Contact,
+                 region: BodyRegion, speed: float, repeat: int = 0, *,
+                 time_step: float | None = None) -> RunOutcome:
+    """Simulates one contact of `region` in experiment `contact` at `speed` (m/s) and returns
+    what the monitor measured.
 
     Repeat 0 is the nominal run; others are perturbed (`contact_study.run_perturbation`). The time
     step follows `contact_study.time_step_for` unless `time_step` is given.
     """
     start = time.perf_counter()
-    contact = setup.contact
-    mass = setup.reflected_masses[region]
-    h = time_step if time_step is not None else time_step_for(config, region, contact, mass)
+    parts = experiments.diagram(contact, region, time_step)
+    mass = experiments.setup(contact).reflected_masses[region]
     offset, phase = run_perturbation(config, region, contact, speed, repeat)
-    run = ExperimentRun(region=region, contact=contact, speed=speed, time_step=h,
-                        p_WC=setup.contact_points[region], lateral_offset=offset,
-                        start_phase=phase)
-    parts = build_contact_experiment(config, setup.path, run)
-    simulator = Simulator(parts.diagram)
-    root = simulator.get_mutable_context()
+    diagram = parts.diagram
+    root = diagram.CreateDefaultContext()
+    timing = prepare_run(parts, root, config, speed=speed, lateral_offset=offset,
+                         start_phase=phase)
+    simulator = Simulator(diagram, root)
     plant = parts.robot.plant
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(root), parts.robot.model.iiwa,
-                       parts.q_start)
     index = list(BodyRegion).index(region)
     monitor, stop = parts.monitor, parts.torque_stop
     force_port = monitor.GetOutputPort("contact_force")
     peak_time_port = monitor.GetOutputPort("peak_force_time")
     stop_time_port = stop.GetOutputPort("stop_time")
-    t_motion_end = parts.profile.duration
-    t_limit = parts.contact_time + config.max_contact_time
+    t_motion_end = timing.profile.duration
+    t_limit = timing.contact_time + config.max_contact_time
     tcp = plant.GetFrameByName(cell_model.TCP_FRAME)
+    direction = parts.path.direction
     approach = {"speed": math.nan}
 
     def ended(context) -> bool:
         t = context.get_time()
-        if t <= parts.contact_time:  # the TCP's speed along the line just before the contact
+        if t <= timing.contact_time:  # the TCP's speed along the line just before the contact
             plant_context = plant.GetMyContextFromRoot(context)
             approach["speed"] = float(tcp.CalcSpatialVelocityInWorld(plant_context).translational()
-                                      @ setup.path.direction)
+                                      @ direction)
         if t >= t_limit or t >= t_motion_end + config.settle_time:
             return True
         t_stop = stop_time_port.Eval(stop.GetMyContextFromRoot(context))[0]
@@ -161,7 +192,7 @@ def simulate_run(config: ContactStudyConfig, setup: ExperimentSetup, region: Bod
         return False
 
     simulator.set_monitor(
-        lambda context: EventStatus.ReachedTermination(parts.diagram, "run over")
+        lambda context: EventStatus.ReachedTermination(diagram, "run over")
         if ended(context) else EventStatus.DidNothing())
     simulator.Initialize()
     simulator.AdvanceTo(t_limit + 1.0)
@@ -175,6 +206,7 @@ def simulate_run(config: ContactStudyConfig, setup: ExperimentSetup, region: Bod
     peak_force = read("peak_force")
     peak_pressure = read("peak_pressure")
     stop_time = float(stop_time_port.Eval(stop_context)[0])
+    simulator.clear_monitor()
     return RunOutcome(
         region=region, contact=contact, speed=speed, repeat=repeat,
         peak_force=peak_force, peak_force_time=read("peak_force_time"),
@@ -182,25 +214,25 @@ def simulate_run(config: ContactStudyConfig, setup: ExperimentSetup, region: Bod
         pressure_measured=peak_pressure > 0.0 or peak_force == 0.0,
         stopped=not math.isnan(stop_time), stop_time=stop_time,
         peak_torque=float(np.max(stop.GetOutputPort("peak_torque").Eval(stop_context))),
-        contact_time=parts.contact_time, approach_speed=approach["speed"], time_step=h,
-        reflected_mass=mass,
+        contact_time=timing.contact_time, approach_speed=approach["speed"],
+        time_step=parts.time_step, reflected_mass=mass,
         lateral_offset=float(np.linalg.norm(offset)), wall_time=time.perf_counter() - start)
 
 
 # --- the study ---
 
 def sweep(config: ContactStudyConfig, *, speeds: dict[BodyRegion, list[float]] | None = None,
-          setups: dict[Contact, ExperimentSetup] | None = None,
+          experiments: ExperimentDiagrams | None = None,
           progress: Progress | None = None) -> list[RunOutcome]:
     """Every configured region, experiment, speed (`config.speeds()` or `speeds[region]`) and
     repeat."""
     outcomes = []
-    setups = setups or {c: plan_experiment(config, c) for c in config.contact_list()}
+    experiments = experiments or ExperimentDiagrams(config)
     for contact in config.contact_list():
         for region in config.region_list():
             for speed in (speeds[region] if speeds else config.speeds()):
                 for repeat in range(config.repeats):
-                    outcome = simulate_run(config, setups[contact], region, speed, repeat)
+                    outcome = simulate_run(config, experiments, contact, region, speed, repeat)
                     outcomes.append(outcome)
                     if progress:
                         verdict = judge(outcome, config.limits)
@@ -247,7 +279,7 @@ def _worst_ratio(outcomes: list[RunOutcome], criterion: str) -> dict[float, floa
 
 
 def summarize(config: ContactStudyConfig, outcomes: list[RunOutcome],
-              setups: dict[Contact, ExperimentSetup]) -> list[RegionSummary]:
+              experiments: ExperimentDiagrams) -> list[RegionSummary]:
     robot = iiwa_pfl_robot(config.probe_area_cm2)
     paper = speed_presets.paper_preset()
     summaries = []
@@ -258,7 +290,7 @@ def summarize(config: ContactStudyConfig, outcomes: list[RunOutcome],
             allowed[contact] = largest_passing_speed(runs, config.limits)
             worst = _worst_ratio(runs, config.limits)
             crossing[contact] = crossing_speed(list(worst), list(worst.values()))
-            mass = setups[contact].reflected_masses[region]
+            mass = experiments.setup(contact).reflected_masses[region]
             masses[contact] = mass
             limits = limits_for(region, contact, config.limits)
             body = iso15066.TABLE_A3[region]
@@ -403,9 +435,9 @@ def run(*, config: ContactStudyConfig, out_dir: str | Path = DEFAULT_OUT,
     speed preset (only from a study of all twelve regions with a passing speed each)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    setups = {c: plan_experiment(config, c) for c in config.contact_list()}
-    outcomes = sweep(config, setups=setups, progress=progress)
-    summaries = summarize(config, outcomes, setups)
+    experiments = ExperimentDiagrams(config)
+    outcomes = sweep(config, experiments=experiments, progress=progress)
+    summaries = summarize(config, outcomes, experiments)
     allowed = {s.region: s.allowed_overall for s in summaries}
     preset = None
     if (set(allowed) == set(BodyRegion) and all(v is not None for v in allowed.values())
@@ -505,13 +537,14 @@ def convergence(*, config: ContactStudyConfig, speed: float, factors=(4.0, 2.0, 
     """The nominal run of each configured region and experiment at `speed` with the time step of
     the rule times each factor; the deviations are against the smallest step."""
     rows = []
+    experiments = ExperimentDiagrams(config)
     for contact in config.contact_list():
-        setup = plan_experiment(config, contact)
         for region in config.region_list():
-            h_rule = time_step_for(config, region, contact, setup.reflected_masses[region])
+            h_rule = experiments.time_step(contact, region)
             results = []
             for factor in factors:
-                outcome = simulate_run(config, setup, region, speed, 0, time_step=h_rule * factor)
+                outcome = simulate_run(config, experiments, contact, region, speed, 0,
+                                       time_step=h_rule * factor)
                 results.append((factor, outcome))
             ref = min(results, key=lambda fo: fo[0])[1]
             for factor, o in results:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.systems.framework import EventStatus, LeafSystem
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
 from hrsf_drake.line_path import LinePath, TrapezoidProfile, braking
 
@@ -23,7 +23,8 @@ class StoppablePathMotion(LeafSystem):
         - path_state
 
     The reference of a robot controller's linear move: the TCP along `path` (a `LinePath`) with
-    the time law `profile` (a `TrapezoidProfile` in the path's arc length s), as joint positions
+    a time law (a `TrapezoidProfile` in the path's arc length s; a numeric parameter of the
+    context, `profile` by default, changed per context with `set_profile`), as joint positions
     q(s), velocities q'(s) s_dot and feed-forward accelerations q''(s) s_dot^2 + q'(s) s_ddot, for
     an `InverseDynamicsController`'s `desired_state` (q, v) and `desired_acceleration` inputs.
 
@@ -41,24 +42,37 @@ class StoppablePathMotion(LeafSystem):
             raise ValueError(f"period must be > 0 s, got {period}")
         if not (math.isfinite(stop_deceleration) and stop_deceleration >= 0):
             raise ValueError(f"stop_deceleration must be >= 0 m/s^2, got {stop_deceleration}")
-        if profile.s0 < 0 or profile.s1 > path.length + 1e-12:
-            raise ValueError(f"profile [{profile.s0}, {profile.s1}] m leaves the path "
-                             f"[0, {path.length}] m")
         self._path = path
-        self._profile = profile
         self._deceleration = float(stop_deceleration)
         nq = path.q(0.0).size
+        self._check_profile(profile)
+        self._profile_index = self.DeclareNumericParameter(BasicVector(
+            [profile.s0, profile.s1, profile.speed, profile.acceleration]))
         self._stop_port = self.DeclareVectorInputPort("stop", 1)
         # State: [stopped (0/1), stop_time, s at the stop, s_dot at the stop].
         self._state_index = self.DeclareDiscreteState(np.array([0.0, np.nan, 0.0, 0.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        deps = {self.time_ticket(), self.xd_ticket()}
+        deps = {self.time_ticket(), self.xd_ticket(), self.all_parameters_ticket()}
         self.DeclareVectorOutputPort("desired_state", 2 * nq, self._calc_desired_state,
                                      prerequisites_of_calc=deps)
         self.DeclareVectorOutputPort("desired_acceleration", nq, self._calc_desired_acceleration,
                                      prerequisites_of_calc=deps)
         self.DeclareVectorOutputPort("path_state", 4, self._calc_path_state,
                                      prerequisites_of_calc=deps)
+
+    def _check_profile(self, profile: TrapezoidProfile) -> None:
+        if profile.s0 < 0 or profile.s1 > self._path.length + 1e-12:
+            raise ValueError(f"profile [{profile.s0}, {profile.s1}] m leaves the path "
+                             f"[0, {self._path.length}] m")
+
+    def set_profile(self, context, profile: TrapezoidProfile) -> None:
+        """Sets the time law of the motion in `context` (this system's context)."""
+        self._check_profile(profile)
+        context.get_mutable_numeric_parameter(self._profile_index).SetFromVector(
+            [profile.s0, profile.s1, profile.speed, profile.acceleration])
+
+    def profile(self, context) -> TrapezoidProfile:
+        return TrapezoidProfile(*context.get_numeric_parameter(self._profile_index).get_value())
 
     def _state(self, context) -> np.ndarray:
         return context.get_discrete_state(self._state_index).get_value()
@@ -67,13 +81,13 @@ class StoppablePathMotion(LeafSystem):
         x = self._state(context)
         t = context.get_time()
         if x[0] < 0.5:
-            return self._profile.at(t)
+            return self.profile(context).at(t)
         return braking(x[2], x[3], self._deceleration, t - x[1])
 
     def _update(self, context, discrete_state):
         if self._state(context)[0] >= 0.5 or self._stop_port.Eval(context)[0] < 0.5:
             return EventStatus.DidNothing()
-        s, s_dot, _ = self._profile.at(context.get_time())
+        s, s_dot, _ = self.profile(context).at(context.get_time())
         discrete_state.get_mutable_vector(self._state_index).SetFromVector(
             [1.0, context.get_time(), s, s_dot])
         return EventStatus.Succeeded()

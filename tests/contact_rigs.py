@@ -88,6 +88,7 @@ def run_rig(region: BodyRegion, specimen_contact: Contact, *, time_step: float, 
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     plant_context = plant.GetMyMutableContextFromRoot(context)
+    cx.set_specimen_offset(plant, plant_context, specimen, [0.0, 0.0])
     if force_ramp is None:
         joint.set_translation(plant_context, 0.001)
         joint.set_translation_rate(plant_context, -probe_speed)

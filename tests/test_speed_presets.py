@@ -52,3 +52,18 @@ def test_preset_json_round_trip_and_errors(tmp_path):
         speed_presets.SpeedPreset.load(path)
     with pytest.raises(ValueError, match="unknown speed preset"):
         speed_presets.preset_by_name("fast")
+
+
+def test_simulated_preset_is_committed_for_every_region():
+    preset = speed_presets.preset_by_name("simulated")
+    assert preset.name == "simulated" and "contact_forces.py" in preset.source
+    assert set(preset.speeds) == set(R) and not preset.filled
+    # It is the file the study wrote, as a plain preset file too.
+    assert dict(speed_presets.preset_by_name(str(speed_presets.simulated_preset_file())).speeds) \
+        == dict(preset.speeds)
+
+
+def test_missing_simulated_preset_says_how_to_make_it(tmp_path, monkeypatch):
+    monkeypatch.setattr(speed_presets, "simulated_preset_file", lambda: tmp_path / "none.json")
+    with pytest.raises(ValueError, match="--write-preset"):
+        speed_presets.preset_by_name("simulated")

@@ -1,0 +1,98 @@
+"""sims/contact_forces.py: the quick study, and the threshold check of speed-cap presets."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from conftest import ROOT, load_sim
+from hrsf_drake import speed_presets
+from hrsf_drake.body_regions import BodyRegion as R
+from hrsf_drake.contact_study import load_contact_study
+from hrsf_drake.iso15066 import Contact
+
+SCRIPT = ROOT / "sims" / "contact_forces.py"
+
+
+@pytest.fixture(scope="module")
+def contact_forces():
+    return load_sim("contact_forces")
+
+
+def test_quick_study_writes_the_table_and_plot(contact_forces, tmp_path, capsys):
+    assert contact_forces.main(["--quick", "--quiet", "--out", str(tmp_path)]) == 0
+    report = (tmp_path / "contact_forces.md").read_text()
+    for region in ("chest", "hands"):
+        assert f"| {region} |" in report
+    assert "ISO formula" in report and "paper" in report
+    data = json.loads((tmp_path / "contact_forces.json").read_text())
+    runs = data["runs"]
+    # 2 regions x 2 experiments x 2 speeds x 1 repeat, each a real contact at the commanded speed.
+    assert len(runs) == 8
+    assert {(r["region"], r["contact"], r["speed"]) for r in runs} == {
+        (region, contact, speed) for region in ("chest", "hands")
+        for contact in ("transient", "quasi_static") for speed in (0.1, 0.3)}
+    for run in runs:
+        assert run["approach_speed"] == pytest.approx(run["speed"], rel=0.01)
+        assert run["peak_force"] > 5.0 and run["pressure_measured"]
+    # Faster is harder, per region and experiment.
+    for region in ("chest", "hands"):
+        for contact in ("transient", "quasi_static"):
+            slow, fast = (next(r["peak_force"] for r in runs if r["region"] == region
+                               and r["contact"] == contact and r["speed"] == v)
+                          for v in (0.1, 0.3))
+            assert fast > slow
+    summary = {s["region"]: s for s in data["summary"]}
+    assert summary["hands"]["paper_m_per_s"] == 0.1
+    assert data["preset"] is None  # two regions do not make a preset
+    assert (tmp_path / "contact_forces.png").stat().st_size > 10_000
+    assert "Allowed speed per region" in capsys.readouterr().out
+
+
+def test_check_of_the_simulated_preset_passes(contact_forces):
+    preset = speed_presets.preset_by_name("simulated")
+    config = load_contact_study(scenario_text="{regions: [chest, hands], repeats: 1}")
+    report = contact_forces.check(preset=preset, config=config)
+    assert report.passed, report.format()
+    assert [(r.region, r.contact) for r in report.rows] == [
+        (R.CHEST, Contact.TRANSIENT), (R.HANDS, Contact.TRANSIENT),
+        (R.CHEST, Contact.QUASI_STATIC), (R.HANDS, Contact.QUASI_STATIC)]
+    for row in report.rows:
+        assert row.cap == preset.speed(row.region)
+        assert 0 < row.peak_force <= row.force_limit
+        assert 0 < row.peak_pressure <= row.pressure_limit
+
+
+def _preset_with_cap(tmp_path, region, cap):
+    data = speed_presets.paper_preset().to_json()
+    data["name"] = "too_fast"
+    data["speeds_m_per_s"][region.value] = cap
+    path = tmp_path / "too_fast.json"
+    path.write_text(json.dumps(data))
+    return path
+
+
+def test_check_fails_a_cap_above_the_limit(contact_forces, tmp_path):
+    # The face's quasi-static limit is 65 N; clamping it at 300 mm/s gives about twice that.
+    path = _preset_with_cap(tmp_path, R.FACE, 0.3)
+    config = load_contact_study(scenario_text="{regions: [face], experiments: [quasi_static], "
+                                              "repeats: 1}")
+    report = contact_forces.check(preset=speed_presets.preset_by_name(str(path)), config=config)
+    assert not report.passed
+    (row,) = report.rows
+    assert row.cap == 0.3 and row.peak_force > row.force_limit == 65
+    assert "FAIL" in report.format()
+
+
+def test_check_command_line_exits_non_zero_on_fail(tmp_path):
+    path = _preset_with_cap(tmp_path, R.FACE, 0.3)
+    text = "{regions: [face], experiments: [quasi_static], repeats: 1}"
+    result = subprocess.run(
+        [sys.executable, str(SCRIPT), "--check", str(path), "--scenario_text", text, "--quiet"],
+        capture_output=True, text=True, timeout=300)
+    assert result.returncode == 1, result.stderr
+    assert "FAIL" in result.stdout and "face" in result.stdout
+    bad = subprocess.run([sys.executable, str(SCRIPT), "--check", "fastest", "--quiet"],
+                         capture_output=True, text=True, timeout=300)
+    assert bad.returncode == 2 and "unknown speed preset" in bad.stderr
