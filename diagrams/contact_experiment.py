@@ -1,9 +1,9 @@
 """The Diagram of one contact experiment: the iiwa drives its tool into a body-region specimen.
 
-    path_motion (q, v) ──▶ iiwa_controller ──▶ plant (iiwa + cell + specimen) ──┬─ contact_results ──▶ contact_monitor
-    path_motion (q̈) ─────▶       ▲                    │ generalized_contact_forces(iiwa)
-           ▲                     └────── state ───────┘                    │
-           └────────── stop ◀── torque_stop ◀─────────────────────────────┘
+    path_motion (q, v, q̈) ──▶ iiwa_controller ──▶ plant (iiwa, cell, specimen) ─▶ contact_monitor
+           ▲                         ▲                 │ │ contact_results
+           │                         └──── state ──────┘ │
+           └──── stop ◀── torque_stop ◀── generalized_contact_forces (iiwa)
 
 The plant is the simulation plant of the screwing cell (`robot_station.add_robot_plant`: the same
 iiwa, tool and cell, driven by the same `InverseDynamicsController`), so the robot's mass that the
@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import numpy as np
 from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, Role
 from pydrake.multibody.plant import ContactModel, DiscreteContactApproximation
 from pydrake.systems.framework import Diagram, DiagramBuilder

@@ -18,7 +18,7 @@ formula's speed and the paper's.
 
     python sims/contact_forces.py                    # the full study (out/contact_forces/)
     python sims/contact_forces.py --quick            # two regions, two speeds, one repeat
-    python sims/contact_forces.py --write-preset     # ... and write models/presets/simulated_speeds.json
+    python sims/contact_forces.py --write-preset     # ... and models/presets/simulated_speeds.json
     python sims/contact_forces.py --check simulated  # PASS/FAIL of a speed-cap preset (paper, iso,
                                                      # simulated or a .json); exit 1 on any FAIL
     python sims/contact_forces.py --convergence      # peak against time step
@@ -37,6 +37,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import yaml
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import EventStatus
 
@@ -278,8 +279,7 @@ def _worst_ratio(outcomes: list[RunOutcome], criterion: str) -> dict[float, floa
     return worst
 
 
-def summarize(config: ContactStudyConfig, outcomes: list[RunOutcome],
-              experiments: ExperimentDiagrams) -> list[RegionSummary]:
+def summarize(config: ContactStudyConfig, outcomes: list[RunOutcome]) -> list[RegionSummary]:
     robot = iiwa_pfl_robot(config.probe_area_cm2)
     paper = speed_presets.paper_preset()
     summaries = []
@@ -290,7 +290,7 @@ def summarize(config: ContactStudyConfig, outcomes: list[RunOutcome],
             allowed[contact] = largest_passing_speed(runs, config.limits)
             worst = _worst_ratio(runs, config.limits)
             crossing[contact] = crossing_speed(list(worst), list(worst.values()))
-            mass = experiments.setup(contact).reflected_masses[region]
+            mass = runs[0].reflected_mass
             masses[contact] = mass
             limits = limits_for(region, contact, config.limits)
             body = iso15066.TABLE_A3[region]
@@ -318,13 +318,16 @@ def _mm(v: float | None) -> str:
 def markdown_report(config: ContactStudyConfig, outcomes: list[RunOutcome],
                     summaries: list[RegionSummary]) -> str:
     contacts = config.contact_list()
+    criterion = ("quasi-static limits for both experiments, as the paper"
+                 if config.limits == "quasi_static"
+                 else "transient limits for the transient experiment")
     lines = [
         "# Contact forces against velocity (sims/contact_forces.py)",
         "",
-        f"Limits: Table A.2, judged as `{config.limits}` "
-        f"({'quasi-static limits for both experiments, as the paper' if config.limits == 'quasi_static' else 'transient limits for the transient experiment'}); "
-        f"probe {config.probe_area_cm2:g} cm^2; torque stop {config.torque_limit:g} Nm sampled every "
-        f"{config.safety_period * 1e3:g} ms; {config.repeats} repeat(s) per speed.",
+        f"Limits: Table A.2, judged as `{config.limits}` ({criterion}); probe "
+        f"{config.probe_area_cm2:g} cm^2; torque stop {config.torque_limit:g} Nm sampled every "
+        f"{config.safety_period * 1e3:g} ms; {config.repeats} repeat(s) per speed; controller "
+        f"kp {config.robot.kp:g}, kd {config.robot.kd:g}.",
         "",
         "## Allowed speed per region (mm/s)",
         "",
@@ -403,9 +406,14 @@ def plot_sweep(config: ContactStudyConfig, outcomes: list[RunOutcome], path: Pat
                 hi = np.array([np.max(v) for v in values]) - mean
                 ax.errorbar(np.array(speeds) * 1000, mean, yerr=[lo, hi], color=color,
                             marker=marker, ms=4, lw=1, capsize=2, label=label)
-                limit = getattr(limits_for(region, contact, config.limits), quantity)
-                ax.axhline(limit, color=color, ls="--" if contact is Contact.QUASI_STATIC
-                           else ":", lw=1)
+            limits = {c: getattr(limits_for(region, c, config.limits), quantity)
+                      for c in config.contact_list()}
+            for contact, limit in limits.items():
+                shared = len(set(limits.values())) == 1
+                ax.axhline(limit, color="black" if shared else styles[contact][0], ls="--", lw=1,
+                           label="Table A.2 limit" if shared else f"limit ({contact.value})")
+                if shared:
+                    break
             ax.set_ylabel(f"{quantity} [{unit}]")
             ax.set_title(f"{region.title}: {quantity}", fontsize=9)
             ax.grid(True, alpha=0.3)
@@ -413,8 +421,9 @@ def plot_sweep(config: ContactStudyConfig, outcomes: list[RunOutcome], path: Pat
     for ax in axes[-1]:
         ax.set_xlabel("commanded TCP speed [mm/s]")
     axes[0][0].legend(fontsize=7, loc="upper left")
-    fig.suptitle(f"Peak contact force and pressure against speed; dashed/dotted: Table A.2 "
-                 f"limits ({config.limits})", fontsize=10)
+    fig.suptitle(f"Peak contact force and pressure against the commanded speed (mean, min-max "
+                 f"over {config.repeats} repeat(s)); dashed: Table A.2 limits ({config.limits})",
+                 fontsize=10)
     fig.tight_layout(rect=(0, 0, 1, 0.98))
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -433,11 +442,26 @@ def run(*, config: ContactStudyConfig, out_dir: str | Path = DEFAULT_OUT,
         write_preset: bool = False, progress: Progress | None = None) -> StudyResult:
     """The sweep, its tables (markdown + JSON), its plot and, with `write_preset`, the simulated
     speed preset (only from a study of all twelve regions with a passing speed each)."""
+    outcomes = sweep(config, progress=progress)
+    result = write_results(config, outcomes, out_dir)
+    if write_preset:
+        if result.preset is None:
+            raise ValueError("a simulated preset needs all twelve regions, both experiments and "
+                             "a passing speed for each region; add lower speeds to the sweep")
+        target = speed_presets.simulated_preset_file()
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(json.dumps(result.preset.to_json(), indent=2) + "\n")
+        result.files.append(target)
+    return result
+
+
+def write_results(config: ContactStudyConfig, outcomes: list[RunOutcome],
+                  out_dir: str | Path) -> StudyResult:
+    """The tables (markdown + JSON) and the plot of a sweep, and its preset (None unless the sweep
+    covers all twelve regions and both experiments with a passing speed each)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    experiments = ExperimentDiagrams(config)
-    outcomes = sweep(config, experiments=experiments, progress=progress)
-    summaries = summarize(config, outcomes, experiments)
+    summaries = summarize(config, outcomes)
     allowed = {s.region: s.allowed_overall for s in summaries}
     preset = None
     if (set(allowed) == set(BodyRegion) and all(v is not None for v in allowed.values())
@@ -457,15 +481,20 @@ def run(*, config: ContactStudyConfig, out_dir: str | Path = DEFAULT_OUT,
         "preset": preset.to_json() if preset else None,
         "runs": [o.to_json() for o in outcomes]}, indent=1))
     files += [report, data, plot_sweep(config, outcomes, out_dir / "contact_forces.png")]
-    if write_preset:
-        if preset is None:
-            raise ValueError("a simulated preset needs all twelve regions, both experiments and "
-                             "a passing speed for each region; add lower speeds to the sweep")
-        target = speed_presets.simulated_preset_file()
-        target.parent.mkdir(parents=True, exist_ok=True)
-        target.write_text(json.dumps(preset.to_json(), indent=2) + "\n")
-        files.append(target)
     return StudyResult(outcomes=outcomes, summaries=summaries, preset=preset, files=files)
+
+
+def load_results(path: str | Path) -> tuple[ContactStudyConfig, list[RunOutcome]]:
+    """The configuration and runs of a study's contact_forces.json (to re-render its tables)."""
+    data = json.loads(Path(path).read_text())
+    config = load_contact_study(scenario_text=yaml.safe_dump(data["config"]))
+    outcomes = []
+    for run in data["runs"]:
+        fields = {k: (math.nan if v is None else v) for k, v in run.items()}
+        fields["region"] = BodyRegion.parse(run["region"])
+        fields["contact"] = Contact(run["contact"])
+        outcomes.append(RunOutcome(**fields))
+    return config, outcomes
 
 
 # --- the threshold check ---
@@ -579,13 +608,18 @@ def main(argv: list[str] | None = None) -> int:
                         help="YAML applied on top, e.g. '{regions: [hands], repeats: 1}'")
     parser.add_argument("--quick", action="store_true",
                         help="the quick configuration: two regions, two speeds, one repeat")
-    parser.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (default: %(default)s)")
+    parser.add_argument("--out", default=str(DEFAULT_OUT),
+                        help="output folder (default: %(default)s)")
     parser.add_argument("--write-preset", action="store_true",
-                        help=f"write the simulated preset to models/{speed_presets.SIMULATED_PRESET_PATH}")
+                        help="write the simulated preset to "
+                             f"models/{speed_presets.SIMULATED_PRESET_PATH}")
     parser.add_argument("--check", metavar="PRESET",
                         help="check a speed-cap preset (paper, iso, simulated or a .json file)")
     parser.add_argument("--convergence", type=float, nargs="?", const=200.0, metavar="MM_S",
                         help="peak against time step at this speed (default 200 mm/s)")
+    parser.add_argument("--from-json", metavar="FILE",
+                        help="re-render the tables and plot of a study's contact_forces.json "
+                             "into --out (no simulation)")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     args = parser.parse_args(argv)
     name = args.scenario_name or (QUICK_SCENARIO_NAME if args.quick else DEFAULT_SCENARIO_NAME)
@@ -605,8 +639,12 @@ def main(argv: list[str] | None = None) -> int:
             (out / "convergence.json").write_text(json.dumps(rows, indent=1))
             print(f"wrote {out / 'convergence.json'}")
             return 0
-        result = run(config=config, out_dir=args.out, write_preset=args.write_preset,
-                     progress=progress)
+        if args.from_json:
+            config, outcomes = load_results(args.from_json)
+            result = write_results(config, outcomes, args.out)
+        else:
+            result = run(config=config, out_dir=args.out, write_preset=args.write_preset,
+                         progress=progress)
     except (ConfigError, PathPlanningError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -73,8 +73,9 @@ def measure_region_contacts(contact_results: ContactResults,
     that is not human. The force on a geometry is the sum of its contacts' forces, resolved along
     each contact's normal (for a hydroelastic contact, the direction of the compliant field's
     gradient, `_contact_normal`: the sideways pressure on the flanks of a deeply pressed indenter
-    does not count); a region's force is its most loaded geometry's. The pressure is the largest vertex value of the
-    hydroelastic pressure field on any of the region's contact surfaces; point contacts give none.
+    does not count); a region's force is its most loaded geometry's. The pressure is the largest
+    vertex value of the hydroelastic pressure field on any of the region's contact surfaces;
+    point contacts give none.
     """
     index = {region: i for i, region in enumerate(REGIONS)}
     per_geometry: dict[GeometryId, float] = {}

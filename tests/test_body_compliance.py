@@ -1,7 +1,6 @@
 """Compliant body regions (hrsf_drake.body_compliance): the calibration to Table A.3's k, and the
 ISO energy model of an impact (issue 5, "Done when")."""
 
-import math
 
 import numpy as np
 import pytest

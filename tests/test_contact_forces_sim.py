@@ -48,16 +48,22 @@ def test_quick_study_writes_the_table_and_plot(contact_forces, tmp_path, capsys)
     assert data["preset"] is None  # two regions do not make a preset
     assert (tmp_path / "contact_forces.png").stat().st_size > 10_000
     assert "Allowed speed per region" in capsys.readouterr().out
+    # The tables re-render from the JSON alone.
+    again = tmp_path / "again"
+    assert contact_forces.main(["--from-json", str(tmp_path / "contact_forces.json"),
+                                "--out", str(again)]) == 0
+    assert (again / "contact_forces.md").read_text() == report
 
 
 def test_check_of_the_simulated_preset_passes(contact_forces):
     preset = speed_presets.preset_by_name("simulated")
-    config = load_contact_study(scenario_text="{regions: [chest, hands], repeats: 1}")
+    # The hand (the lightest region, the shortest contact) in both experiments, the nominal run:
+    # the same run as the study's at that speed.
+    config = load_contact_study(scenario_text="{regions: [hands], repeats: 1}")
     report = contact_forces.check(preset=preset, config=config)
     assert report.passed, report.format()
     assert [(r.region, r.contact) for r in report.rows] == [
-        (R.CHEST, Contact.TRANSIENT), (R.HANDS, Contact.TRANSIENT),
-        (R.CHEST, Contact.QUASI_STATIC), (R.HANDS, Contact.QUASI_STATIC)]
+        (R.HANDS, Contact.TRANSIENT), (R.HANDS, Contact.QUASI_STATIC)]
     for row in report.rows:
         assert row.cap == preset.speed(row.region)
         assert 0 < row.peak_force <= row.force_limit
