@@ -121,9 +121,11 @@ class ContactStudyConfig:
     settle_time: float = 0.15
     max_contact_time: float = 6.0
     # Time step: the largest (s), and at least this many steps per contact half period
-    # pi sqrt(mu / k) (DRAKE_NOTES: step <= contact duration / 50).
-    max_time_step: float = 0.0005
-    steps_per_contact: float = 50.0
+    # pi sqrt(mu / k). DRAKE_NOTES asks for 50; the study takes 100 because the torque stop is a
+    # threshold sampled every safety period, and a coarser step (whose contact forces lead by up
+    # to one step) trips it a sample earlier in some runs, 5-9 % low at 0.5 ms.
+    max_time_step: float = 0.00025
+    steps_per_contact: float = 100.0
     # "quasi_static" (the paper) or "iso"; see the module docstring.
     limits: str = "quasi_static"
     # The iiwa's joint controller (its time_step is set by the rule above). The study's default is
