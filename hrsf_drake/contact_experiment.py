@@ -7,8 +7,12 @@ situations (its figure "force_determination"):
   region that is free to recoil. The specimen is the region's part of the mannequin with its
   Table A.3 effective mass m_H, on a frictionless prismatic joint along the tool's motion.
 - **quasi-static** (`iso15066.Contact.QUASI_STATIC`): a vertical move clamps the region against
-  the table. The specimen lies on the table top, backed rigidly (welded to it: the table's own
-  compliance and the tissue behind the part are in Table A.3's k already).
+  the table. The specimen lies on the table top, backed rigidly (held in place, not in contact
+  with the table: the table's own compliance and the tissue behind the part are in Table A.3's k
+  already, and a second compliant contact underneath would be in series with it).
+
+Both kinds hang from two locked lateral prismatic joints, so that repeated runs can hit the
+region a little off its nominal point (`set_specimen_offset`) without rebuilding the plant.
 
 A specimen is one part of the mannequin (`REPRESENTATIVE_PARTS`, its shape read from the mannequin
 model), with the compliant contact properties of `body_compliance`, oriented so that its contact

@@ -7,6 +7,6 @@ default: {}
 
 # A smoke test (--quick): two regions, two speeds, the nominal run only.
 quick:
-  regions: [hands, chest]
+  regions: [chest, lower_legs]
   speeds_mm_s: [100.0, 300.0]
   repeats: 1

@@ -23,7 +23,7 @@ def contact_forces():
 def test_quick_study_writes_the_table_and_plot(contact_forces, tmp_path, capsys):
     assert contact_forces.main(["--quick", "--quiet", "--out", str(tmp_path)]) == 0
     report = (tmp_path / "contact_forces.md").read_text()
-    for region in ("chest", "hands"):
+    for region in ("chest", "lower_legs"):
         assert f"| {region} |" in report
     assert "ISO formula" in report and "paper" in report
     data = json.loads((tmp_path / "contact_forces.json").read_text())
@@ -31,20 +31,22 @@ def test_quick_study_writes_the_table_and_plot(contact_forces, tmp_path, capsys)
     # 2 regions x 2 experiments x 2 speeds x 1 repeat, each a real contact at the commanded speed.
     assert len(runs) == 8
     assert {(r["region"], r["contact"], r["speed"]) for r in runs} == {
-        (region, contact, speed) for region in ("chest", "hands")
+        (region, contact, speed) for region in ("chest", "lower_legs")
         for contact in ("transient", "quasi_static") for speed in (0.1, 0.3)}
     for run in runs:
         assert run["approach_speed"] == pytest.approx(run["speed"], rel=0.01)
         assert run["peak_force"] > 5.0 and run["pressure_measured"]
     # Faster is harder, per region and experiment.
-    for region in ("chest", "hands"):
+    for region in ("chest", "lower_legs"):
         for contact in ("transient", "quasi_static"):
             slow, fast = (next(r["peak_force"] for r in runs if r["region"] == region
                                and r["contact"] == contact and r["speed"] == v)
                           for v in (0.1, 0.3))
             assert fast > slow
     summary = {s["region"]: s for s in data["summary"]}
-    assert summary["hands"]["paper_m_per_s"] == 0.1
+    assert summary["lower_legs"]["paper_m_per_s"] == 0.05
+    # The 75 kg lower leg hit at 300 mm/s is over its 130 N, so 100 mm/s is its quick answer.
+    assert summary["lower_legs"]["allowed_m_per_s"]["transient"] == 0.1
     assert data["preset"] is None  # two regions do not make a preset
     assert (tmp_path / "contact_forces.png").stat().st_size > 10_000
     assert "Allowed speed per region" in capsys.readouterr().out

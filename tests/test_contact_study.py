@@ -36,7 +36,7 @@ def test_scenario_file_entries_load_and_validate():
     assert default.region_list() == list(R)
     assert default.contact_list() == [Contact.TRANSIENT, Contact.QUASI_STATIC]
     quick = load_contact_study(filename=SCENARIOS, scenario_name="quick")
-    assert quick.region_list() == [R.CHEST, R.HANDS] and quick.repeats == 1
+    assert quick.region_list() == [R.CHEST, R.LOWER_LEGS] and quick.repeats == 1
 
 
 @pytest.mark.parametrize("text, field", [
