@@ -30,7 +30,8 @@ from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
-    ConstantVectorSource, Demultiplexer, DiscreteTimeDelay, LogVectorOutput, VectorLogSink)
+    ConstantVectorSource, Demultiplexer, DiscreteTimeDelay, LogVectorOutput, MatrixGain,
+    VectorLogSink)
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from hrsf_drake.cell_model import RobotModel, make_robot_model
@@ -41,6 +42,7 @@ from hrsf_drake.mannequin import (
     MannequinModel, add_mannequin, make_mannequin_model, region_geometries)
 from hrsf_drake.path_speed import PathSpeedTable, RobotKinematics, path_speed_table
 from hrsf_drake.perception.methods import PAPER_PRESETS, MethodPreset
+from hrsf_drake.physical_mannequin import PhysicalMannequin, add_physical_mannequin
 from hrsf_drake.robot_geometry import RobotSpheres, robot_bounding_spheres
 from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
 from hrsf_drake.scenario import Scenario
@@ -48,6 +50,9 @@ from hrsf_drake.screwing_path import GeometricPath, ScrewingPath, plan_screwing_
 from hrsf_drake.speed_presets import SpeedPreset, preset_by_name
 from hrsf_drake.diagrams.robot_station import (
     JointController, RobotPlant, add_joint_controller, add_robot_plant)
+from hrsf_drake.systems.contact_monitor import ContactMonitor
+from hrsf_drake.systems.protective_stop import ProtectiveStopHold
+from hrsf_drake.systems.torque_stop import ExternalTorqueStop
 from hrsf_drake.systems.human_motion import HumanMotion, mannequin_position_order
 from hrsf_drake.systems.laser_scanner import LaserScanner
 from hrsf_drake.systems.oracle_perception import CameraView, OracleErrorModel, OraclePerception
@@ -128,20 +133,25 @@ class HrsfScrewingDiagram:
     ssm_parameters: SsmParameters | None
     logs: dict[str, VectorLogSink]
     systems: dict[str, object]
+    physical: PhysicalMannequin | None = None  # the worker in the robot's plant, if physical
 
     def new_context(self, seed: int, home: np.ndarray):
         """A Context for one run: the worker and the perception's errors drawn from `seed`, the
         robot at `home`."""
         context = self.diagram.CreateDefaultContext()
-        self.human_motion.set_script(
-            self.human_motion.GetMyMutableContextFromRoot(context),
-            make_human_script(self.scenario.human, seed,
-                              duration=self.scenario.simulation.max_time))
+        script = make_human_script(self.scenario.human, seed,
+                                   duration=self.scenario.simulation.max_time)
+        self.human_motion.set_script(self.human_motion.GetMyMutableContextFromRoot(context),
+                                     script)
         perception = self.systems.get("perception")
         if isinstance(perception, OraclePerception):
             perception.set_seed(perception.GetMyMutableContextFromRoot(context), seed)
         plant = self.robot.plant
-        plant.SetPositions(plant.GetMyMutableContextFromRoot(context), self.robot.model.iiwa, home)
+        plant_context = plant.GetMyMutableContextFromRoot(context)
+        plant.SetPositions(plant_context, self.robot.model.iiwa, home)
+        if self.physical is not None:
+            plant.SetPositions(plant_context, self.physical.instance,
+                               self.human_motion.positions(script, 0.0))
         return context
 
 
@@ -159,6 +169,21 @@ def _human_geometry_filter(scene_graph: SceneGraph, human_plant: MultibodyPlant,
         CollisionFilterDeclaration().ExcludeBetween(GeometrySet(human_ids), everything)
         .ExcludeWithin(GeometrySet(human_ids)))
     return human_ids
+
+
+def _actuator_order(plant: MultibodyPlant, physical: PhysicalMannequin) -> np.ndarray:
+    """The matrix that maps the mannequin instance's [q; v] to its desired-state port's order."""
+    n = plant.num_positions(physical.instance)
+    global_of_local = plant.GetPositionsFromArray(
+        physical.instance, np.arange(plant.num_positions(), dtype=float)).astype(int)
+    local = {g: i for i, g in enumerate(global_of_local)}
+    P = np.zeros((2 * len(physical.joint_names), 2 * n))
+    for row, name in enumerate(physical.joint_names):
+        joint = plant.GetJointByName(name, physical.instance)
+        i = local[joint.position_start()]
+        P[row, i] = 1.0
+        P[len(physical.joint_names) + row, n + i] = 1.0
+    return P
 
 
 def method_preset(method: SafetyMethod, scenario: Scenario) -> MethodPreset:
@@ -193,36 +218,82 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     builder = DiagramBuilder()
     robot = add_robot_plant(builder, scenario.robot)
     scene_graph = robot.scene_graph
-    human_plant = MultibodyPlant(0.0)
-    human_plant.set_name("human_plant")
-    human_plant.RegisterAsSourceForSceneGraph(scene_graph)
-    human = add_mannequin(human_plant, scene_graph)
-    human_plant.Finalize()
-    robot.plant.Finalize()
-    human_ids = _human_geometry_filter(scene_graph, human_plant, human)
+    if not scenario.human.enabled:
+        raise ValueError("human.enabled: the HRSF screwing study needs the worker")
+    physical = None
+    if scenario.human.physical:
+        # The compliant worker in the robot's own plant: contacts are simulated.
+        physical = add_physical_mannequin(robot.plant, scene_graph,
+                                          robot_instance=robot.model.iiwa,
+                                          cell_instance=robot.model.cell,
+                                          effort_scale=scenario.human.physical_effort_scale)
+        human_plant, human = robot.plant, physical.instance
+        robot.plant.Finalize()
+        human_ids = list(physical.geometry_regions)
+    else:
+        # A kinematic worker in a plant of its own: seen by sensors and monitors, never touched.
+        human_plant = MultibodyPlant(0.0)
+        human_plant.set_name("human_plant")
+        human_plant.RegisterAsSourceForSceneGraph(scene_graph)
+        human = add_mannequin(human_plant, scene_graph)
+        human_plant.Finalize()
+        robot.plant.Finalize()
+        human_ids = _human_geometry_filter(scene_graph, human_plant, human)
     control = add_joint_controller(builder, robot, scenario.robot)
 
     # The worker.
-    if not scenario.human.enabled:
-        raise ValueError("human.enabled: the HRSF screwing study needs the worker")
     script = make_human_script(scenario.human, seed, duration=scenario.simulation.max_time)
     human_motion = builder.AddNamedSystem(
         "human_motion", HumanMotion(script, mannequin_position_order(human_plant, human),
                                     period=scenario.human.sample_period))
-    to_pose = builder.AddNamedSystem("human_geometry_pose",
-                                     MultibodyPositionToGeometryPose(human_plant))
-    builder.Connect(human_motion.GetOutputPort("human_position"), to_pose.get_input_port())
-    builder.Connect(to_pose.get_output_port(),
-                    scene_graph.get_source_pose_port(human_plant.get_source_id()))
+    if physical is None:
+        to_pose = builder.AddNamedSystem("human_geometry_pose",
+                                         MultibodyPositionToGeometryPose(human_plant))
+        builder.Connect(human_motion.GetOutputPort("human_position"), to_pose.get_input_port())
+        builder.Connect(to_pose.get_output_port(),
+                        scene_graph.get_source_pose_port(human_plant.get_source_id()))
+        human_position = human_motion.GetOutputPort("human_position")
+    else:
+        n_human = human_plant.num_positions(human)
+        to_actuators = builder.AddNamedSystem("human_desired_state", MatrixGain(
+            _actuator_order(human_plant, physical)))
+        builder.Connect(human_motion.GetOutputPort("human_state"), to_actuators.get_input_port())
+        builder.Connect(to_actuators.get_output_port(),
+                        human_plant.get_desired_state_input_port(human))
+        human_split = builder.AddNamedSystem("human_state_split",
+                                             Demultiplexer([n_human, n_human]))
+        builder.Connect(human_plant.get_state_output_port(human), human_split.get_input_port())
+        # Sensors see where the worker really is (contacts can push them off the script).
+        human_position = human_split.get_output_port(0)
 
     # The robot's path.
     scaler = builder.AddNamedSystem("time_scaler", TrajectoryTimeScaler(
         setup.geometric_path, setup.speed_table, period=scenario.time_scaler.period,
         max_path_acceleration=scenario.time_scaler.max_path_acceleration))
-    builder.Connect(scaler.GetOutputPort("desired_state"),
-                    control.controller.get_input_port_desired_state())
-    builder.Connect(scaler.GetOutputPort("desired_acceleration"),
-                    control.controller.get_input_port_desired_acceleration())
+    if physical is None:
+        builder.Connect(scaler.GetOutputPort("desired_state"),
+                        control.controller.get_input_port_desired_state())
+        builder.Connect(scaler.GetOutputPort("desired_acceleration"),
+                        control.controller.get_input_port_desired_acceleration())
+    else:
+        # The robot's own collision stop (the paper's 20 Nm), which then holds the robot's pose.
+        n_robot = robot.plant.num_velocities(robot.model.iiwa)
+        torque_stop = builder.AddNamedSystem("collision_stop", ExternalTorqueStop(
+            n_robot, scenario.safety.collision_torque_limit, scenario.robot.time_step))
+        builder.Connect(robot.plant.get_generalized_contact_forces_output_port(robot.model.iiwa),
+                        torque_stop.get_input_port())
+        hold = builder.AddNamedSystem("stop_hold", ProtectiveStopHold(
+            n_robot, scenario.robot.time_step))
+        builder.Connect(scaler.GetOutputPort("desired_state"), hold.GetInputPort("desired_state"))
+        builder.Connect(scaler.GetOutputPort("desired_acceleration"),
+                        hold.GetInputPort("desired_acceleration"))
+        builder.Connect(robot.plant.get_state_output_port(robot.model.iiwa),
+                        hold.GetInputPort("measured_state"))
+        builder.Connect(torque_stop.GetOutputPort("stop"), hold.GetInputPort("stop"))
+        builder.Connect(hold.GetOutputPort("held_state"),
+                        control.controller.get_input_port_desired_state())
+        builder.Connect(hold.GetOutputPort("held_acceleration"),
+                        control.controller.get_input_port_desired_acceleration())
 
     # The robot's measured state (T_r) and its protective hull.
     period = safety.control_period
@@ -256,8 +327,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
                                    scenario.perception.noise_fraction,
                                    scenario.perception.dropout_probability),
             seed=seed, surface_spacing=scenario.perception.surface_spacing))
-        builder.Connect(human_motion.GetOutputPort("human_position"),
-                        perception.GetInputPort("human_position"))
+        builder.Connect(human_position, perception.GetInputPort("human_position"))
         builder.Connect(hull.GetOutputPort("hull"), perception.GetInputPort("hull"))
         sensing = perception.worst_case_latency()
         budget = sensing + period
@@ -302,7 +372,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
             geometry, setup.mannequin, scan_period=config.scan_period,
             response_time=config.response_time, full_speed=safety.full_speed,
             restrictive_speed=restrictive))
-        builder.Connect(human_motion.GetOutputPort("human_position"), scanner.get_input_port())
+        builder.Connect(human_position, scanner.get_input_port())
         cap_port = scanner.GetOutputPort("speed_cap")
         timing = Timing(config.response_time, math.inf,
                         config.response_time + safety.plc_delay + period, stopping)
@@ -310,8 +380,8 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         logs["intrusion"] = LogVectorOutput(scanner.GetOutputPort("intrusion"), builder,
                                             log_period)
     else:
-        source = builder.AddNamedSystem("most_restrictive_speed",
-                                        ConstantVectorSource([restrictive]))
+        speed = safety.full_speed if method.kind is SafetyKind.OFF else restrictive
+        source = builder.AddNamedSystem("constant_speed_cap", ConstantVectorSource([speed]))
         cap_port = source.get_output_port()
         timing = Timing(0.0, math.inf, safety.plc_delay + period, stopping)
 
@@ -355,6 +425,16 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     builder.Connect(robot.plant.get_state_output_port(robot.model.iiwa),
                     safety_monitor.GetInputPort("robot_state"))
 
+    if physical is not None:
+        contact_monitor = builder.AddNamedSystem("contact_monitor", ContactMonitor(
+            physical.geometry_regions, robot.plant.time_step(),
+            partners=physical.robot_geometries))
+        builder.Connect(robot.plant.get_contact_results_output_port(),
+                        contact_monitor.get_input_port())
+        systems.update(contact_monitor=contact_monitor, collision_stop=torque_stop)
+        logs["contact_force"] = LogVectorOutput(contact_monitor.GetOutputPort("contact_force"),
+                                                builder, log_period)
+
     for name, port in (
             ("iiwa_state", robot.plant.get_state_output_port(robot.model.iiwa)),
             ("path_state", scaler.GetOutputPort("path_state")),
@@ -369,4 +449,4 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         diagram=diagram, method=method, scenario=scenario, robot=robot, control=control,
         human_plant=human_plant, human_motion=human_motion, scaler=scaler,
         safety_monitor=safety_monitor, timing=timing, ssm_parameters=ssm_parameters, logs=logs,
-        systems=systems)
+        systems=systems, physical=physical)

@@ -9,6 +9,7 @@ import time
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
+from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.human_motion import PHASES
 from hrsf_drake.metrics import CycleTime, measure_cycle_time
 from hrsf_drake.safety_methods import SafetyMethod
@@ -34,6 +35,11 @@ class ScrewingRun:
     monitor: MonitorState
     # Logged signals, sampled every log period: name -> (times, values (k x N)).
     logs: dict[str, tuple[np.ndarray, np.ndarray]]
+    # With a physical worker: per region, the ContactMonitor's peak force (N) and pressure (N/cm^2)
+    # with their times (s, NaN if never touched).
+    contact_peaks: dict[str, dict[str, float]] | None = None
+    # With a physical worker: when the robot's collision stop tripped (s), or None.
+    collision_stop_time: float | None = None
 
     @property
     def realtime_factor(self) -> float:
@@ -98,16 +104,24 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
     simulator.set_target_realtime_rate(scenario.simulation.target_realtime_rate)
     finished_port = parts.scaler.GetOutputPort("finished")
     scaler_context = parts.scaler.GetMyContextFromRoot(context)
+    stop = parts.systems.get("collision_stop")
     start = time.perf_counter()
     simulator.Initialize()
     t = 0.0
     finished = False
+    stopped_since = None
     while t < scenario.simulation.max_time:
         t = min(t + _CHUNK, scenario.simulation.max_time)
         simulator.AdvanceTo(t)
         if finished_port.Eval(scaler_context)[0] > 0.5:
             finished = True
             break
+        if stop is not None and stop.GetOutputPort("stop").Eval(
+                stop.GetMyContextFromRoot(context))[0] > 0.5:
+            # A collision stop ends the cycle; a second more records the contact's aftermath.
+            stopped_since = t if stopped_since is None else stopped_since
+            if t - stopped_since >= 1.0:
+                break
     if finished:
         t += scenario.simulation.settle_time
         simulator.AdvanceTo(t)
@@ -126,6 +140,20 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
     s_p = None
     if parts.ssm_parameters is not None:
         s_p = parts.ssm_parameters.terms(math.inf).total
+    contact_peaks = None
+    stop_time = None
+    if stop is not None:
+        value = stop.GetOutputPort("stop_time").Eval(stop.GetMyContextFromRoot(context))[0]
+        stop_time = None if math.isnan(value) else float(value)
+    contact_monitor = parts.systems.get("contact_monitor")
+    if contact_monitor is not None:
+        monitor_context = contact_monitor.GetMyContextFromRoot(context)
+        values = {name: contact_monitor.GetOutputPort(name).Eval(monitor_context)
+                  for name in ("peak_force", "peak_force_time", "peak_pressure",
+                               "peak_pressure_time")}
+        contact_peaks = {region.value: {name: float(values[name][i]) for name in values}
+                         for i, region in enumerate(BodyRegion)}
     return ScrewingRun(method=method, seed=seed, cycle=cycle, finished=finished,
                        simulated_time=t, wall_time=wall, timing=parts.timing,
-                       protective_distance=s_p, monitor=monitor, logs=logs)
+                       protective_distance=s_p, monitor=monitor, logs=logs,
+                       contact_peaks=contact_peaks, collision_stop_time=stop_time)

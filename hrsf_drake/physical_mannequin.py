@@ -97,6 +97,7 @@ def add_physical_mannequin(plant: MultibodyPlant, scene_graph, *,
                            saturation_error: float = DEFAULT_SATURATION_ERROR,
                            damping_time: float = DEFAULT_DAMPING_TIME,
                            gravity: bool = False,
+                           effort_scale: float = 1.0,
                            contact_area_cm2: float = iso15066.REFERENCE_CONTACT_AREA,
                            resolution_hint: float = body_compliance.COMPLIANT_RESOLUTION_HINT
                            ) -> PhysicalMannequin:
@@ -110,6 +111,8 @@ def add_physical_mannequin(plant: MultibodyPlant, scene_graph, *,
         cell_instance: the cell; collisions between it and the mannequin are filtered out.
         saturation_error, damping_time: the PD gains (module docstring).
         gravity: whether gravity acts on the mannequin.
+        effort_scale: the actuators' effort limits as a fraction of the URDF's (a worker who yields
+            to a contact instead of pushing through it with full strength).
         contact_area_cm2: the indenter area for which each region's k holds.
         resolution_hint: the tessellation of the compliant meshes (m); coarser builds faster.
     """
@@ -117,7 +120,8 @@ def add_physical_mannequin(plant: MultibodyPlant, scene_graph, *,
         raise RuntimeError("add_physical_mannequin() must be called before plant.Finalize()")
     if not plant.time_step() > 0:
         raise ValueError("the physical mannequin needs a discrete plant (PD actuators in SAP)")
-    for name, value in (("saturation_error", saturation_error), ("damping_time", damping_time)):
+    for name, value in (("saturation_error", saturation_error), ("damping_time", damping_time),
+                        ("effort_scale", effort_scale)):
         if not (math.isfinite(value) and value > 0):
             raise ValueError(f"{name} must be > 0, got {value}")
     plant.set_discrete_contact_approximation(DiscreteContactApproximation.kSap)
@@ -136,6 +140,7 @@ def add_physical_mannequin(plant: MultibodyPlant, scene_graph, *,
         effort = efforts.get(joint.name())
         if effort is None:
             raise ValueError(f"the mannequin URDF gives no effort limit for joint {joint.name()!r}")
+        effort *= effort_scale
         actuator = plant.AddJointActuator(f"{joint.name()}_actuator", joint, effort)
         kp = effort / saturation_error
         actuator.set_controller_gains(PdControllerGains(p=kp, d=kp * damping_time))

@@ -3,7 +3,9 @@
 - `oracle_<method>`: the HRSF with ground-truth perception standing in for one of the paper's four
   methods (its latency and error from a MethodPreset);
 - `laser_scanner`: a 2D safety laser scanner with an ISO 13855 protective field, not body-part aware;
-- `no_safety`: no additional safety system, so always the most restrictive speed.
+- `no_safety`: no additional safety system, so always the most restrictive speed;
+- `safety_off`: the safety logic switched off, the robot always at full speed (not a safety approach:
+  for contact studies, and to show what the safety monitor counts).
 
 Plain Python: no Drake.
 """
@@ -20,6 +22,7 @@ class SafetyKind(enum.Enum):
     ORACLE = "oracle"
     SCANNER = "laser_scanner"
     NONE = "no_safety"
+    OFF = "safety_off"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -33,18 +36,19 @@ class SafetyMethod:
         if self.kind is SafetyKind.ORACLE:
             return f"{self.perception.title} (oracle)"
         return {SafetyKind.SCANNER: "Laser Scanner",
-                SafetyKind.NONE: "No Additional Safety System"}[self.kind]
+                SafetyKind.NONE: "No Additional Safety System",
+                SafetyKind.OFF: "Safety Logic Off (full speed)"}[self.kind]
 
 
 ORACLE_PREFIX = "oracle_"
 
 
+DEFAULT_METHODS = tuple(f"{ORACLE_PREFIX}{m.value}" for m in Method) + (
+    SafetyKind.SCANNER.value, SafetyKind.NONE.value)
+
+
 def all_method_names() -> tuple[str, ...]:
-    return tuple(f"{ORACLE_PREFIX}{m.value}" for m in Method) + (
-        SafetyKind.SCANNER.value, SafetyKind.NONE.value)
-
-
-DEFAULT_METHODS = all_method_names()
+    return DEFAULT_METHODS + (SafetyKind.OFF.value,)
 
 
 def parse_method(name: str) -> SafetyMethod:
@@ -54,7 +58,7 @@ def parse_method(name: str) -> SafetyMethod:
                                 Method.parse(name.removeprefix(ORACLE_PREFIX)))
         except ValueError:
             pass
-    for kind in (SafetyKind.SCANNER, SafetyKind.NONE):
+    for kind in (SafetyKind.SCANNER, SafetyKind.NONE, SafetyKind.OFF):
         if name == kind.value:
             return SafetyMethod(name, kind)
     raise ValueError(f"unknown safety method {name!r}; expected one of {list(all_method_names())}")

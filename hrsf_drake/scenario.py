@@ -89,6 +89,13 @@ class HumanConfig:
     """
 
     enabled: bool = True
+    # False: a kinematic worker (seen, never touched). True: the compliant, PD-driven mannequin in
+    # the robot's plant (hrsf_drake/physical_mannequin.py), so that contacts are simulated and their
+    # forces and pressures measured (slower).
+    physical: bool = False
+    # The physical worker's joint strength, as a fraction of the mannequin's effort limits: a real
+    # worker feels a contact and yields rather than pushing through with full strength.
+    physical_effort_scale: float = 0.1
     # Coexistence: the worker starts far from the robot and walks to the engine block.
     start: list[float] = dataclasses.field(default_factory=lambda: [5.0, -0.6])
     start_jitter: float = 0.4
@@ -116,6 +123,8 @@ class HumanConfig:
         _check_range("start_delay", self.start_delay, 0, 60, "s")
         _check_range("walking_speed", self.walking_speed, 0.1, 2.5, "m/s")
         _check_range("collaboration_time", self.collaboration_time, 0, 600, "s")
+        require(0 < self.physical_effort_scale <= 1, "physical_effort_scale",
+                f"must be in (0, 1], got {self.physical_effort_scale}")
         require(0 <= self.sitting_probability <= 1, "sitting_probability",
                 f"must be in [0, 1], got {self.sitting_probability}")
         require(0.005 <= self.sample_period <= 0.1, "sample_period",
@@ -167,6 +176,9 @@ class SafetyConfig:
     # "cuboid" (the paper's hull P_q^R) or "capsules" (per-link, tighter).
     hull: str = "cuboid"
     hull_margin: float = 0.0
+    # With a physical worker: the robot's own collision stop on external joint torque (N m), as
+    # the paper configured its iiwa (20 Nm in any joint); the robot then holds its pose.
+    collision_torque_limit: float = 20.0
 
     def validate(self):
         require(_finite_positive(self.full_speed) and self.full_speed <= 1.6, "full_speed",
@@ -182,6 +194,8 @@ class SafetyConfig:
         require(len(self.robot_uncertainty) == 3 and all(
             math.isfinite(v) and v >= 0 for v in self.robot_uncertainty), "robot_uncertainty",
             f"needs 3 values >= 0 m, got {self.robot_uncertainty}")
+        require(_finite_positive(self.collision_torque_limit), "collision_torque_limit",
+                f"must be > 0 N m, got {self.collision_torque_limit}")
         require(self.hull in ("cuboid", "capsules"), "hull",
                 f"must be 'cuboid' or 'capsules', got {self.hull!r}")
         from hrsf_drake.speed_presets import PRESET_NAMES

@@ -38,3 +38,26 @@ quick:
 fast_perception:
   perception:
     latency_scale: 0.2
+
+# Contact in the loop: the compliant, PD-driven worker in the robot's plant (its regions with the
+# stiffness of ISO/TS 15066 Table A.3), starting next to the engine block and reaching into the
+# robot's path, so that contacts happen and their forces and pressures are measured; the robot is
+# position-stiff (as in the contact study) and has its 20 Nm collision stop, which ends the cycle.
+# The measured forces include the worker's own push (its actuators) and the robot's motion when it
+# is pushed, which the safety monitor counts too. Slower to run.
+# python sims/screwing.py --scenario_name contact --methods oracle_body_part_segmentation no_safety safety_off
+contact:
+  robot:
+    kp: 4000.0
+    kd: 126.5
+  human:
+    physical: true
+    start: [1.7, 0.4]
+    start_jitter: 0.1
+    start_delay: [0.0, 0.5]
+    work_spot: [1.16, 0.0]
+    work_jitter: 0.02
+  path:
+    dwell: 1.0
+  simulation:
+    max_time: 40.0

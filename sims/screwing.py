@@ -28,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hrsf_drake import iso15066
+from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.config_loading import ConfigError
 from hrsf_drake.diagrams.graphviz import write_graphviz
 from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
@@ -74,6 +76,24 @@ class MethodSummary:
         for run in self.runs:
             for key, value in run.monitor.totals().items():
                 result[key] += value
+        return result
+
+    def contact_peaks(self) -> dict[str, dict] | None:
+        """With a physical worker: per region, the largest peak force and pressure over the runs,
+        judged against ISO/TS 15066 Table A.2; None without one."""
+        if self.runs[0].contact_peaks is None:
+            return None
+        result = {}
+        for region in BodyRegion:
+            force = max(r.contact_peaks[region.value]["peak_force"] for r in self.runs)
+            pressure = max(r.contact_peaks[region.value]["peak_pressure"] for r in self.runs)
+            verdict = {}
+            for contact in iso15066.Contact:
+                verdict[contact.value] = bool(
+                    force <= iso15066.force_limit(region, contact)
+                    and pressure <= iso15066.pressure_limit(region, contact))
+            result[region.value] = {"peak_force_n": force, "peak_pressure_n_per_cm2": pressure,
+                                    "within_table_a2": verdict}
         return result
 
 
@@ -234,11 +254,14 @@ def summary_json(result: StudyResult, setup) -> dict:
             "reduction_vs_no_safety": result.reduction(s, SafetyKind.NONE.value),
             "safety_monitor": s.totals(),
             "timing_s": dataclasses.asdict(s.runs[0].timing),
+            "contact_peaks": s.contact_peaks(),
             "protective_distance_m": s.runs[0].protective_distance,
             "runs": [{"seed": r.seed, "cycle_time_s": r.cycle.duration if r.cycle else None,
                       "returned_home": bool(r.cycle and r.cycle.returned_home),
                       "finished": r.finished, "simulated_time_s": r.simulated_time,
                       "wall_time_s": r.wall_time, "realtime_factor": r.realtime_factor,
+                      "contact_peaks": r.contact_peaks,
+                      "collision_stop_time_s": r.collision_stop_time,
                       "monitor": {k: dataclasses.asdict(v) for k, v in r.monitor.counts.items()}}
                      for r in s.runs]})
     return {"scenario": result.scenario_name, "speed_preset": setup.preset.to_json(),
@@ -251,8 +274,10 @@ def summary_json(result: StudyResult, setup) -> dict:
 def format_table(result: StudyResult, repetitions: int) -> str:
     lines = [f"Screwing cycle time, {repetitions} repetition(s) per method (scenario "
              f"{result.scenario_name!r})", ""]
+    physical = result.summaries[0].contact_peaks() is not None
     header = (f"{'Method':<42}{'t_cycle [s]':>17}{'vs laser':>10}{'vs none':>10}"
-              f"{'S_p [m]':>9}{'t_lat [ms]':>11}{'violations':>12}{'contacts (unsafe)':>19}")
+              f"{'S_p [m]':>9}{'t_lat [ms]':>11}{'violations':>12}{'contacts (unsafe)':>19}"
+              + (f"{'peak F [N] (region)':>26}" if physical else ""))
     lines += [header, "-" * len(header)]
     for s in result.summaries:
         def pct(value):
@@ -267,11 +292,23 @@ def format_table(result: StudyResult, repetitions: int) -> str:
             f"{(f'{s_p:.2f}' if s_p is not None else '—'):>9}"
             f"{1000 * s.runs[0].timing.reaction_latency:>11.0f}"
             f"{totals['violations']:>12}"
-            f"{totals['contacts']:>12} ({totals['unsafe_contacts']})")
+            f"{totals['contacts']:>12} ({totals['unsafe_contacts']})"
+            + (_peak_text(s.contact_peaks()) if physical else ""))
     lines += ["", "vs laser / vs none: cycle-time reduction against the laser scanner and against no "
               "additional safety system.", "violations and contacts: the ground-truth safety "
               "monitor's counts, summed over the runs (unsafe: contact faster than z_dot_max)."]
+    if physical:
+        lines.append("peak F: the ContactMonitor's largest contact force on the worker (its region); "
+                     "* marks a force or pressure above the region's quasi-static Table A.2 limit.")
     return "\n".join(lines)
+
+
+def _peak_text(peaks: dict[str, dict]) -> str:
+    region, worst = max(peaks.items(), key=lambda item: item[1]["peak_force_n"])
+    if worst["peak_force_n"] <= 0:
+        return f"{'—':>26}"
+    mark = "" if all(p["within_table_a2"]["quasi_static"] for p in peaks.values()) else " *"
+    return f"{worst['peak_force_n']:>12.1f} ({region}){mark}".rjust(26)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -78,6 +78,11 @@ class HumanMotion(LeafSystem):
         """Gives this Context another worker (takes effect at the simulator's initialization)."""
         context.get_mutable_abstract_parameter(self._script_index).set_value(script)
 
+    def positions(self, script: HumanScript, t: float) -> np.ndarray:
+        """The script's joint positions at t in the model instance's order (e.g. to place a
+        physical mannequin where its script begins)."""
+        return self._sample(script, t)[:self._n]
+
     def _sample(self, script: HumanScript, t: float) -> np.ndarray:
         """[q; v; phase] of the script at time t (positions in the model instance's order)."""
         q, v = script.sample(t)

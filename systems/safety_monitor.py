@@ -55,7 +55,7 @@ class MonitorState:
     endangered_since: dict[str, float]  # NaN when not endangered
     violating: dict[str, bool]
     in_contact: dict[str, bool]
-    unsafe: dict[str, bool]
+    unsafe: dict[str, bool]  # the current (or last) contact interval was unsafe
     distances: np.ndarray  # (12,) the latest true distances (m)
     robot_speed: float = 0.0  # m/s, the latest largest point speed
     samples: int = 0
@@ -215,10 +215,12 @@ class SafetyMonitor(LeafSystem):
             contact = distances[i] <= 0.0
             if contact and not new.in_contact[name]:
                 counts.contacts += 1
-            unsafe = contact and too_fast
-            if unsafe and not new.unsafe[name]:
+                new.unsafe[name] = False
+            # A contact interval counts as unsafe once, if the robot was too fast at any sample.
+            if contact and too_fast and not new.unsafe[name]:
                 counts.unsafe_contacts += 1
-            new.in_contact[name], new.unsafe[name] = contact, unsafe
+                new.unsafe[name] = True
+            new.in_contact[name] = contact
         new.distances = distances
         new.robot_speed = speed
         state.get_mutable_abstract_state(self._index).set_value(new)
