@@ -89,6 +89,13 @@ class HumanConfig:
     """
 
     enabled: bool = True
+    # False: a kinematic worker (seen, never touched). True: the compliant, PD-driven mannequin in
+    # the robot's plant (hrsf_drake/physical_mannequin.py), so that contacts are simulated and their
+    # forces and pressures measured (slower).
+    physical: bool = False
+    # The physical worker's joint strength, as a fraction of the mannequin's effort limits: a real
+    # worker feels a contact and yields rather than pushing through with full strength.
+    physical_effort_scale: float = 0.1
     # Coexistence: the worker starts far from the robot and walks to the engine block.
     start: list[float] = dataclasses.field(default_factory=lambda: [5.0, -0.6])
     start_jitter: float = 0.4
@@ -101,8 +108,8 @@ class HumanConfig:
     # Probability that the worker sits (on a stool) rather than stands at the block.
     sitting_probability: float = 0.0
     # Cooperation: the worker walks elsewhere in the shared workspace and works there.
-    cooperation_spot: list[float] = dataclasses.field(default_factory=lambda: [2.4, 1.4])
-    cooperation_jitter: float = 0.15
+    cooperation_spot: list[float] = dataclasses.field(default_factory=lambda: [2.45, 1.2])
+    cooperation_jitter: float = 0.08
     # Sample period (s) of the scripted joint trajectory.
     sample_period: float = 0.02
 
@@ -116,6 +123,8 @@ class HumanConfig:
         _check_range("start_delay", self.start_delay, 0, 60, "s")
         _check_range("walking_speed", self.walking_speed, 0.1, 2.5, "m/s")
         _check_range("collaboration_time", self.collaboration_time, 0, 600, "s")
+        require(0 < self.physical_effort_scale <= 1, "physical_effort_scale",
+                f"must be in (0, 1], got {self.physical_effort_scale}")
         require(0 <= self.sitting_probability <= 1, "sitting_probability",
                 f"must be in [0, 1], got {self.sitting_probability}")
         require(0.005 <= self.sample_period <= 0.1, "sample_period",
@@ -126,8 +135,8 @@ class HumanConfig:
 class TimeScalerConfig:
     """The speed override on the planned path (systems/trajectory_time_scaler.py)."""
 
-    # Update period (s) of the path parameter s.
-    period: float = 0.001
+    # Update period (s) of the path parameter s (the controller's reference is held in between).
+    period: float = 0.002
     # Bound on |s_ddot| (1/s^2): from full speed to standstill takes 1/a seconds.
     max_path_acceleration: float = 5.0
     # Grid step (s of path) of the precomputed speed table g(s).
@@ -167,6 +176,9 @@ class SafetyConfig:
     # "cuboid" (the paper's hull P_q^R) or "capsules" (per-link, tighter).
     hull: str = "cuboid"
     hull_margin: float = 0.0
+    # With a physical worker: the robot's own collision stop on external joint torque (N m), as
+    # the paper configured its iiwa (20 Nm in any joint); the robot then holds its pose.
+    collision_torque_limit: float = 20.0
 
     def validate(self):
         require(_finite_positive(self.full_speed) and self.full_speed <= 1.6, "full_speed",
@@ -182,6 +194,8 @@ class SafetyConfig:
         require(len(self.robot_uncertainty) == 3 and all(
             math.isfinite(v) and v >= 0 for v in self.robot_uncertainty), "robot_uncertainty",
             f"needs 3 values >= 0 m, got {self.robot_uncertainty}")
+        require(_finite_positive(self.collision_torque_limit), "collision_torque_limit",
+                f"must be > 0 N m, got {self.collision_torque_limit}")
         require(self.hull in ("cuboid", "capsules"), "hull",
                 f"must be 'cuboid' or 'capsules', got {self.hull!r}")
         from hrsf_drake.speed_presets import PRESET_NAMES
@@ -198,6 +212,10 @@ class PerceptionConfig:
     fps: float = 30.0
     # Full field of view (deg) of the colour image the methods see (D435i RGB: 69.4 x 42.5).
     fov_deg: list[float] = dataclasses.field(default_factory=lambda: [69.4, 42.5])
+    # Scale factors on every method preset's latency t_Lat-Max and error bound (1: the paper's), to
+    # ask what faster or more accurate perception would buy.
+    latency_scale: float = 1.0
+    error_scale: float = 1.0
     # Fractions of each method's per-axis error bound used as bias (per run) and noise (per frame).
     bias_fraction: float = 0.5
     noise_fraction: float = 0.5
@@ -213,6 +231,10 @@ class PerceptionConfig:
         for name in ("bias_fraction", "noise_fraction", "dropout_probability"):
             value = getattr(self, name)
             require(0 <= value <= 1, name, f"must be in [0, 1], got {value}")
+        for name in ("latency_scale", "error_scale"):
+            value = getattr(self, name)
+            require(math.isfinite(value) and 0 <= value <= 10, name,
+                    f"must be in [0, 10], got {value}")
         require(0.005 <= self.surface_spacing <= 0.2, "surface_spacing",
                 f"must be in [0.005, 0.2] m, got {self.surface_spacing}")
 
@@ -249,7 +271,8 @@ class ScannerConfig:
 class MonitorConfig:
     """The ground-truth SafetyMonitor beside the loop (systems/safety_monitor.py)."""
 
-    period: float = 0.01
+    # Sample period (s): a hand at 2 m/s moves 4 cm between samples.
+    period: float = 0.02
     # A speed above z_dot_max by more than this fraction counts (tracking ripple is not a fault).
     speed_tolerance: float = 0.05
     # Only robot-human pairs closer than this (m) are measured exactly (others are far anyway).

@@ -19,11 +19,10 @@ import time
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
 
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.diagrams.hrsf_screwing import prepare_study
-from hrsf_drake.diagrams.nominal_screwing import build_nominal_screwing_diagram
+from hrsf_drake.diagrams.nominal_screwing import simulate_nominal
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
 from hrsf_drake.safety_methods import parse_method
@@ -36,16 +35,7 @@ SCENARIO_FILE = Path(__file__).resolve().parent / "scenarios.yaml"
 
 
 def nominal_realtime_factor(scenario: Scenario, setup, duration: float) -> float:
-    parts = build_nominal_screwing_diagram(scenario, setup.path)
-    simulator = Simulator(parts.diagram)
-    context = simulator.get_mutable_context()
-    plant = parts.robot.plant
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), parts.robot.model.iiwa,
-                       setup.path.home)
-    simulator.Initialize()
-    start = time.perf_counter()
-    simulator.AdvanceTo(duration)
-    return duration / (time.perf_counter() - start)
+    return duration / simulate_nominal(scenario, setup.path, duration).wall_time
 
 
 def per_call(fn, calls: int) -> float:
@@ -76,7 +66,7 @@ def block_costs(setup, calls: int) -> dict[str, float]:
                                                  calls)
     costs["protective_hull (capsules)"] = per_call(
         lambda i: (move(i), capsule_port.Eval(hull_context)), calls)
-    costs["fix input only (subtracted above? no: reported for reference)"] = per_call(move, calls)
+    costs["fix_input"] = per_call(move, calls)
 
     parameters = SsmParameters(latency=0.8, stopping_time=0.2, robot_latency=0.003,
                                robot_speed=1.6, intrusion=0.0,
@@ -119,7 +109,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--method", default="oracle_body_part_segmentation")
     args = parser.parse_args(argv)
     name = "quick" if args.quick else "default"
-    scenario = load_scenario(filename=SCENARIO_FILE, scenario_name=name)
+    # --quick times the first seconds of the quick scenario's cycle only.
+    scenario = load_scenario(filename=SCENARIO_FILE, scenario_name=name,
+                             scenario_text="{simulation: {max_time: 4.0}}" if args.quick else "")
     setup = prepare_study(scenario)
     duration = 3.0 if args.quick else min(20.0, setup.path.nominal_duration)
     baseline = nominal_realtime_factor(scenario, setup, duration)
@@ -128,12 +120,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"scenario {name!r}, method {args.method}")
     print(f"real-time factor, nominal Diagram (plant + controller, baseline): {baseline:6.2f}")
     print(f"real-time factor, whole HRSF loop with oracle perception:        {loop:6.2f} "
-          f"({run.simulated_time:.1f} s simulated in {run.wall_time:.1f} s)")
+          f"({run.simulated_time:.1f} s simulated in {run.wall_time:.1f} s, monitors included)")
     print(f"ratio loop / baseline: {loop / baseline:.3f}")
     print("\ncost per call (median of 5 batches), and as a share of one 1 ms robot control step:")
     calls = 200 if args.quick else 2000
     for block, cost in block_costs(setup, calls).items():
-        if block.startswith("fix input"):
+        if block == "fix_input":
             print(f"  {'(FixValue of the input alone)':<34}{cost * 1e6:8.1f} us")
             continue
         print(f"  {block:<34}{cost * 1e6:8.1f} us  {cost / 1e-3:6.1%}")
