@@ -41,13 +41,16 @@ from hrsf_drake.laser_scanner import (
 from hrsf_drake.mannequin import (
     MannequinModel, add_mannequin, make_mannequin_model, region_geometries)
 from hrsf_drake.path_speed import PathSpeedTable, RobotKinematics, path_speed_table
-from hrsf_drake.perception.methods import PAPER_PRESETS, MethodPreset
+from hrsf_drake.camera_config import CameraConfig, DepthNoiseConfig
+from hrsf_drake.perception.methods import PAPER_PRESETS, MethodPreset, load_measured_presets
 from hrsf_drake.physical_mannequin import PhysicalMannequin, add_physical_mannequin
 from hrsf_drake.robot_geometry import RobotSpheres, robot_bounding_spheres
 from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
 from hrsf_drake.scenario import Scenario
 from hrsf_drake.screwing_path import GeometricPath, ScrewingPath, plan_screwing_path
 from hrsf_drake.speed_presets import SpeedPreset, preset_by_name
+from hrsf_drake.diagrams.camera import add_camera
+from hrsf_drake.diagrams.perception import add_perception
 from hrsf_drake.diagrams.robot_station import (
     JointController, RobotPlant, add_joint_controller, add_robot_plant)
 from hrsf_drake.systems.contact_monitor import ContactMonitor
@@ -187,9 +190,14 @@ def _actuator_order(plant: MultibodyPlant, physical: PhysicalMannequin) -> np.nd
 
 
 def method_preset(method: SafetyMethod, scenario: Scenario) -> MethodPreset:
-    """The paper's preset of the method, scaled by the scenario's latency and error factors."""
-    preset = PAPER_PRESETS[method.perception]
+    """The method's preset, scaled by the scenario's latency and error factors: the measured one
+    (`models/perception/measured_presets.json`) for a network in the loop and for the oracles when
+    `perception.presets` is "measured", else the paper's."""
     perception = scenario.perception
+    if method.kind is SafetyKind.MODEL or perception.presets == "measured":
+        preset = load_measured_presets()[method.perception]
+    else:
+        preset = PAPER_PRESETS[method.perception]
     if perception.latency_scale == 1.0 and perception.error_scale == 1.0:
         return preset
     return dataclasses.replace(
@@ -203,6 +211,24 @@ def oracle_processing_time(preset: MethodPreset, scenario: Scenario) -> float:
     """The oracle's per-frame latency P chosen so that its worst case (the next frame it takes, about
     P later, then P) plus t_Adj matches the preset's t_Lat-Max: P = (t_Lat-Max - t_Adj) / 2."""
     return max(0.0, 0.5 * (preset.max_latency - scenario.safety.plc_delay))
+
+
+def _add_network_perception(builder: DiagramBuilder, robot: RobotPlant, method: SafetyMethod,
+                            preset: MethodPreset, scenario: Scenario):
+    """The RGB-D camera on the cell's mount and the method's trained network on its images, with
+    the known-scene filter on the robot and the cell. Returns the Perception system, the camera and
+    the worst-case sensing latency: the measured preset's t_Lat-Max without
+    t_Adj (a frame that takes longer reaches the limiter stale and gives the restrictive speed)."""
+    config = scenario.perception
+    camera = add_camera(builder, robot.plant, robot.scene_graph, CameraConfig(
+        fps=config.fps, depth_noise=DepthNoiseConfig(enabled=config.depth_noise)))
+    perception = add_perception(builder, robot.plant, camera, method.perception,
+                                latency=config.model_latency, threads=config.threads,
+                                known=(robot.model.iiwa, robot.model.cell), name="perception")
+    if config.model_latency is not None:
+        return perception, camera, perception.worst_case_latency()
+    return perception, camera, max(1.0 / config.fps,
+                                   preset.max_latency - scenario.safety.plc_delay)
 
 
 def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: int = 0, *,
@@ -315,21 +341,26 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     restrictive = setup.preset.most_restrictive
     stopping = setup.stopping_time
     ssm_parameters = None
-    if method.kind is SafetyKind.ORACLE:
+    if method.kind in (SafetyKind.ORACLE, SafetyKind.MODEL):
         preset = method_preset(method, scenario)
-        fov = np.radians(scenario.perception.fov_deg)
-        perception = builder.AddNamedSystem("perception", OraclePerception(
-            method=method.perception, mannequin=setup.mannequin,
-            camera=CameraView(setup.X_WC, fov[0], fov[1]),
-            frame_period=1.0 / scenario.perception.fps,
-            processing_time=oracle_processing_time(preset, scenario),
-            error=OracleErrorModel(preset.error_bound, scenario.perception.bias_fraction,
-                                   scenario.perception.noise_fraction,
-                                   scenario.perception.dropout_probability),
-            seed=seed, surface_spacing=scenario.perception.surface_spacing))
-        builder.Connect(human_position, perception.GetInputPort("human_position"))
+        if method.kind is SafetyKind.ORACLE:
+            fov = np.radians(scenario.perception.fov_deg)
+            perception = builder.AddNamedSystem("perception", OraclePerception(
+                method=method.perception, mannequin=setup.mannequin,
+                camera=CameraView(setup.X_WC, fov[0], fov[1]),
+                frame_period=1.0 / scenario.perception.fps,
+                processing_time=oracle_processing_time(preset, scenario),
+                error=OracleErrorModel(preset.error_bound, scenario.perception.bias_fraction,
+                                       scenario.perception.noise_fraction,
+                                       scenario.perception.dropout_probability),
+                seed=seed, surface_spacing=scenario.perception.surface_spacing))
+            builder.Connect(human_position, perception.GetInputPort("human_position"))
+            sensing = perception.worst_case_latency()
+        else:
+            perception, camera, sensing = _add_network_perception(builder, robot, method, preset,
+                                                                  scenario)
+            systems["camera"] = camera
         builder.Connect(hull.GetOutputPort("hull"), perception.GetInputPort("hull"))
-        sensing = perception.worst_case_latency()
         budget = sensing + period
         timing = Timing(sensing, budget, budget + safety.plc_delay + period, stopping)
         ssm_parameters = SsmParameters(

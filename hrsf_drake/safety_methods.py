@@ -1,5 +1,8 @@
 """The safety approaches the screwing study compares, by name.
 
+- `<method>` (`body_recognition`, `body_segmentation`, `pose_estimation`,
+  `body_part_segmentation`): the HRSF with the project's trained network in the loop, on the images
+  of the simulated RGB-D camera, its Z_d and t_Lat-Max from the measured presets;
 - `oracle_<method>`: the HRSF with ground-truth perception standing in for one of the paper's four
   methods (its latency and error from a MethodPreset);
 - `laser_scanner`: a 2D safety laser scanner with an ISO 13855 protective field, not body-part aware;
@@ -19,6 +22,7 @@ from hrsf_drake.perception.methods import Method
 
 
 class SafetyKind(enum.Enum):
+    MODEL = "model"
     ORACLE = "oracle"
     SCANNER = "laser_scanner"
     NONE = "no_safety"
@@ -35,6 +39,8 @@ class SafetyMethod:
     def title(self) -> str:
         if self.kind is SafetyKind.ORACLE:
             return f"{self.perception.title} (oracle)"
+        if self.kind is SafetyKind.MODEL:
+            return f"{self.perception.title} (network)"
         return {SafetyKind.SCANNER: "Laser Scanner",
                 SafetyKind.NONE: "No Additional Safety System",
                 SafetyKind.OFF: "Safety Logic Off (full speed)"}[self.kind]
@@ -47,8 +53,12 @@ DEFAULT_METHODS = tuple(f"{ORACLE_PREFIX}{m.value}" for m in Method) + (
     SafetyKind.SCANNER.value, SafetyKind.NONE.value)
 
 
+# The trained networks in the loop (slower: every frame is rendered and inferred).
+MODEL_METHODS = tuple(m.value for m in Method)
+
+
 def all_method_names() -> tuple[str, ...]:
-    return DEFAULT_METHODS + (SafetyKind.OFF.value,)
+    return DEFAULT_METHODS + MODEL_METHODS + (SafetyKind.OFF.value,)
 
 
 def parse_method(name: str) -> SafetyMethod:
@@ -58,6 +68,8 @@ def parse_method(name: str) -> SafetyMethod:
                                 Method.parse(name.removeprefix(ORACLE_PREFIX)))
         except ValueError:
             pass
+    if name in MODEL_METHODS:
+        return SafetyMethod(name, SafetyKind.MODEL, Method.parse(name))
     for kind in (SafetyKind.SCANNER, SafetyKind.NONE, SafetyKind.OFF):
         if name == kind.value:
             return SafetyMethod(name, kind)

@@ -9,6 +9,7 @@ override. A misspelt key, a wrong type or an out-of-range value gives an error n
 
 import dataclasses
 import math
+import typing
 from pathlib import Path
 
 from hrsf_drake.config_loading import load_typed, require
@@ -206,7 +207,8 @@ class SafetyConfig:
 
 @dataclasses.dataclass
 class PerceptionConfig:
-    """The perception methods as the oracle stands in for them (systems/oracle_perception.py)."""
+    """The perception methods: as the oracle stands in for them (systems/oracle_perception.py), and
+    the trained networks in the loop (systems/perception.py)."""
 
     # Camera frame rate (frames/s); the D435i's colour stream runs at 30 fps.
     fps: float = 30.0
@@ -222,6 +224,17 @@ class PerceptionConfig:
     dropout_probability: float = 0.0
     # Spacing (m) of the ground-truth surface points on the mannequin.
     surface_spacing: float = 0.04
+    # The method presets (Z_d and t_Lat-Max) of the oracles: "paper" (the paper's tables) or
+    # "measured" (this project's networks: models/perception/measured_presets.json). The networks
+    # in the loop always take the measured ones.
+    presets: str = "paper"
+    # The networks in the loop: their per-frame latency, measured (None: t_Cap of one frame plus
+    # the real inference and 3D-extraction wall time of each frame) or configured (s).
+    model_latency: typing.Optional[float] = None
+    # The camera's D435i depth noise and holes for the networks in the loop.
+    depth_noise: bool = True
+    # Torch threads of the networks in the loop.
+    threads: int = 2
 
     def validate(self):
         require(_finite_positive(self.fps) and self.fps <= 1000, "fps",
@@ -235,6 +248,12 @@ class PerceptionConfig:
             value = getattr(self, name)
             require(math.isfinite(value) and 0 <= value <= 10, name,
                     f"must be in [0, 10], got {value}")
+        require(self.presets in ("paper", "measured"), "presets",
+                f"must be 'paper' or 'measured', got {self.presets!r}")
+        require(self.model_latency is None or (math.isfinite(self.model_latency) and
+                                               0 <= self.model_latency <= 2), "model_latency",
+                f"must be null (measured) or seconds in [0, 2], got {self.model_latency}")
+        require(1 <= self.threads <= 64, "threads", f"must be in [1, 64], got {self.threads}")
         require(0.005 <= self.surface_spacing <= 0.2, "surface_spacing",
                 f"must be in [0.005, 0.2] m, got {self.surface_spacing}")
 

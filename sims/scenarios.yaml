@@ -34,6 +34,13 @@ quick:
   simulation:
     max_time: 60.0
 
+# The oracles with this project's own perception: Z_d and t_Lat-Max of the trained networks
+# (models/perception/measured_presets.json, from sims/perception_accuracy.py and
+# sims/perception_latency.py) instead of the paper's tables.
+measured:
+  perception:
+    presets: measured
+
 # What faster perception would buy: every method's latency at a fifth of the paper's.
 fast_perception:
   perception:

@@ -1,7 +1,9 @@
 """The screwing study, the project's main job: cycle time of the paper's screwing task per safety approach.
 
-For each approach (the HRSF with each of the four perception methods, here with ground-truth oracles
-that have the paper's latencies and errors; a safety laser scanner; no additional safety system) it
+For each approach (the HRSF with each of the four perception methods: by default ground-truth oracles
+with the paper's latencies and errors, or with this project's measured ones (`--scenario_name
+measured`), or the trained networks themselves on the simulated camera's images (`--methods
+body_part_segmentation ...`); a safety laser scanner; no additional safety system) it
 runs N seeded repetitions of the cycle with the same seeded worker motions, and prints a table like
 the paper's Table "cycle": the mean and std of the cycle time, the reduction against the laser scanner
 and against no safety, and the ground-truth safety monitor's counts.
@@ -9,6 +11,7 @@ and against no safety, and the ground-truth safety monitor's counts.
     python sims/screwing.py                                  # the default scenario, 3 repetitions
     python sims/screwing.py --quick                          # a short check, under a minute
     python sims/screwing.py --methods oracle_pose_estimation laser_scanner --repetitions 10
+    python sims/screwing.py --methods body_part_segmentation pose_estimation   # networks in the loop
     python sims/screwing.py --scenario_text '{safety: {speed_preset: iso}}' --out out/iso
 
 Writes to --out: summary.json, a CSV per run (runs/), plots of each approach's first run (plots/),
