@@ -234,9 +234,12 @@ def test_perception_with_the_rendering_camera_in_a_diagram(frames):
     scene, rendered = frames
     _, truth = rendered[0]
     builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
+    # A discrete plant without gravity: the unactuated worker and robot hold their pose (a
+    # continuous plant would integrate the falling mannequin's contacts for minutes).
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.01)
     cell = add_robot_and_cell(plant)
     worker = mannequin.add_mannequin(plant, scene_graph)
+    plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
     plant.Finalize()
     camera = add_camera(builder, plant, scene_graph,
                         CameraConfig(depth_noise=DepthNoiseConfig(enabled=True)))
@@ -258,3 +261,14 @@ def test_perception_with_the_rendering_camera_in_a_diagram(frames):
     (point,) = out.points
     assert point.region is None
     assert np.linalg.norm(point.p_W - truth.closest_W[0]) < WHOLE_BODY_TOLERANCE
+
+
+def test_inference_leaves_the_floating_point_state_as_it_found_it(frames):
+    """The networks flush denormals for speed; Drake and everything else in the process must keep
+    IEEE-754 subnormals afterwards."""
+    scene, rendered = frames
+    frame, _ = rendered[0]
+    runner = PerceptionMethod(Method.BODY_SEGMENTATION, scene.intrinsics, scene.X_WC)
+    runner.run(frame.color, frame.depth, frame.hull)
+    tiny = np.array([2.2250738585072014e-308])  # the smallest normal double
+    assert (tiny / 4)[0] > 0, "denormals are flushed to zero after inference"

@@ -67,9 +67,6 @@ class Detector:
         self.model = model
         self.method = model.method
         self.threads = threads
-        # Denormal floats slow CPU inference by an order of magnitude: flush them to zero
-        # (a process-wide torch setting).
-        torch.set_flush_denormal(True)
         thresholds = model.metadata.get("thresholds", {})
         self.box_threshold = float(thresholds.get("box", BOX_THRESHOLD))
         self.mask_threshold = float(thresholds.get("mask", MASK_THRESHOLD))
@@ -82,7 +79,7 @@ class Detector:
             color = cv2.resize(color, (w, h), interpolation=cv2.INTER_AREA)
         if self.threads is not None and torch.get_num_threads() != self.threads:
             torch.set_num_threads(self.threads)
-        with torch.inference_mode():
+        with torch.inference_mode(), networks.denormals_flushed():
             return self.model.net(networks.to_input(color))
 
     def decode(self, out: torch.Tensor, image_size: tuple[int, int]) -> Prediction2D:

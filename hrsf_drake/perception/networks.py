@@ -20,6 +20,7 @@ The networks take RGB uint8 images converted by `to_input` (N x 3 x H x W float,
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
@@ -29,6 +30,18 @@ from torch import nn
 
 from hrsf_drake.perception.extraction import KEYPOINT_NAMES, NUM_PART_CLASSES
 from hrsf_drake.perception.methods import Method
+
+
+@contextlib.contextmanager
+def denormals_flushed():
+    """Inside the block, denormal floats are flushed to zero (they make CPU convolutions an order
+    of magnitude slower). The flag is CPU state of the whole thread, which Drake's and every other
+    library's floating point shares, so it is restored to IEEE behaviour on leaving."""
+    torch.set_flush_denormal(True)
+    try:
+        yield
+    finally:
+        torch.set_flush_denormal(False)
 
 ARCH_VERSION = 1
 DEFAULT_WIDTHS = (16, 32, 64, 128, 160)

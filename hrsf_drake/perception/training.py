@@ -316,10 +316,15 @@ class TrainResult:
 
 def train(config: TrainConfig, frames: Frames, *, net: networks.PerceptionNet | None = None,
           progress=print) -> TrainResult:
+    # Denormal floats made training steps 10 times slower on these CPUs: flush them to zero.
+    with networks.denormals_flushed():
+        return _train(config, frames, net=net, progress=progress)
+
+
+def _train(config: TrainConfig, frames: Frames, *, net: networks.PerceptionNet | None,
+           progress) -> TrainResult:
     torch.manual_seed(config.seed)
     torch.set_num_threads(config.threads)
-    # Denormal floats made training steps 10 times slower on these CPUs: flush them to zero.
-    torch.set_flush_denormal(True)
     rng = np.random.default_rng(config.seed)
     generator = torch.Generator().manual_seed(config.seed)
     net = net or networks.PerceptionNet(config.method)
