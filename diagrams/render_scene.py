@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 from pydrake.geometry import (
@@ -33,6 +34,7 @@ from hrsf_drake import mannequin
 from hrsf_drake.camera_config import CameraConfig, CameraIntrinsics
 from hrsf_drake.cell_model import add_robot_and_cell
 from hrsf_drake.perception import ground_truth
+from hrsf_drake.perception import scene_sampling as sampling
 from hrsf_drake.perception.scene_sampling import Environment, SceneSample
 from hrsf_drake.diagrams.camera import Camera, add_camera
 
@@ -171,3 +173,25 @@ class RenderScene:
         return RenderedFrame(color, depth, label, parts, ground_truth.box_from_mask(parts > 0),
                              keypoints, closest, closest_depth, hull,
                              ground_truth.label_mask(label, self.known_labels), X_WC)
+
+
+def render_random_frames(rng: np.random.Generator, camera: CameraConfig, count: int, *,
+                         frames_per_environment: int, min_distance: float, max_distance: float,
+                         pose_classes: Sequence[str | None] = (None,)
+                         ) -> Iterator[tuple[RenderScene, SceneSample, RenderedFrame]]:
+    """`count` random frames drawn from `rng`: a new environment (lights, background, clutter)
+    every `frames_per_environment` frames, the worker at `min_distance` to `max_distance` from the
+    camera in the pose class `pose_classes[i % len(pose_classes)]` (None: any). A pure function of
+    its arguments: the dataset and the evaluation sets are reproducible from their seeds."""
+    scene = environment = None
+    for i in range(count):
+        if i % frames_per_environment == 0:
+            probe = scene or RenderScene(camera)
+            environment = sampling.sample_environment(
+                rng, p_WC=probe.X_WC.translation(), view_yaw=probe.view_yaw)
+            scene = RenderScene(camera, environment)
+        sample = sampling.sample_scene(
+            rng, p_WC=scene.X_WC.translation(), view_yaw=scene.view_yaw, half_fov=scene.half_fov,
+            min_distance=min_distance, max_distance=max_distance,
+            pose_class=pose_classes[i % len(pose_classes)], clutter=environment.clutter)
+        yield scene, sample, scene.render(sample)

@@ -28,9 +28,8 @@ from pathlib import Path
 import numpy as np
 
 from hrsf_drake.camera_config import CameraConfig, DepthNoiseConfig, apply_depth_noise, frame_rng
-from hrsf_drake.diagrams.render_scene import RenderedFrame, RenderScene
+from hrsf_drake.diagrams.render_scene import RenderedFrame, render_random_frames
 from hrsf_drake.perception import evaluation
-from hrsf_drake.perception import scene_sampling as sampling
 from hrsf_drake.perception.inference import PerceptionMethod
 from hrsf_drake.perception.methods import Method
 from hrsf_drake.perception.weights import default_weights_path
@@ -61,18 +60,9 @@ def render_eval_set(*, frames_per_cell: int, seed: int, camera: CameraConfig,
     for c, (category, poses) in enumerate(CATEGORY_POSES.items()):
         for b, (low, high) in enumerate(bins):
             rng = np.random.default_rng([seed, c, b])
-            scene = environment = None
-            for i in range(frames_per_cell):
-                if i % frames_per_environment == 0:
-                    probe = scene or RenderScene(camera)
-                    environment = sampling.sample_environment(
-                        rng, p_WC=probe.X_WC.translation(), view_yaw=probe.view_yaw)
-                    scene = RenderScene(camera, environment)
-                sample = sampling.sample_scene(
-                    rng, p_WC=scene.X_WC.translation(), view_yaw=scene.view_yaw,
-                    half_fov=scene.half_fov, min_distance=low, max_distance=high,
-                    pose_class=poses[i % len(poses)], clutter=environment.clutter)
-                frame = scene.render(sample)
+            for _, sample, frame in render_random_frames(
+                    rng, camera, frames_per_cell, frames_per_environment=frames_per_environment,
+                    min_distance=low, max_distance=high, pose_classes=poses):
                 depth = apply_depth_noise(frame.depth, camera.depth_noise,
                                           frame_rng(camera.depth_noise.seed, index))
                 kp = frame.keypoints
@@ -114,7 +104,8 @@ def run(*, frames_per_cell: int = 20, seed: int = DEFAULT_SEED, methods: list[Me
         t_alg, t_3d, errors = [], [], []
         for f in frames:
             try:
-                _, extracted, times = runner.run(f.frame.color, f.depth, f.frame.hull, f.frame.known_mask)
+                _, extracted, times = runner.run(f.frame.color, f.depth, f.frame.hull,
+                                                 f.frame.known_mask)
             except Exception as e:  # noqa: BLE001 - a failed frame is counted, not fatal
                 errors.append(f"{type(e).__name__}: {e}")
                 comparisons += evaluation.compare_frame(method, [], True, f.truth)

@@ -43,15 +43,16 @@ from hrsf_drake.camera_config import CameraConfig, DepthNoiseConfig, apply_depth
 from hrsf_drake.diagrams.render_scene import RenderScene
 from hrsf_drake.perception import scene_sampling as sampling
 from hrsf_drake.perception.inference import Detector, PerceptionMethod
-from hrsf_drake.perception.methods import Method
+from hrsf_drake.perception.methods import PAPER_PRESETS, Method
 from hrsf_drake.perception.weights import default_weights_path, load_model
 from hrsf_drake.systems.image_playback import ImagePlayback
 from hrsf_drake.systems.perception import Perception
 
 DEFAULT_T_ADJ = 0.05
-PAPER_SEP_DISTANCE = {  # Table sep_distance: t_Lat-Max (ms), S_h (mm)
-    "body_recognition": (370, 592), "pose_estimation": (305, 488),
-    "body_segmentation": (559, 894), "body_part_segmentation": (812, 1299)}
+# The paper's Table sep_distance: t_Lat-Max (ms) from its presets, and S_h = v_h t_Lat-Max (mm).
+PAPER_SEP_DISTANCE = {m.value: (round(1000 * p.max_latency),
+                                round(1000 * ssm.human_contribution(p.max_latency)))
+                      for m, p in PAPER_PRESETS.items()}
 
 
 def record_frames(count: int, seed: int, camera: CameraConfig):

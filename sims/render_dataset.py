@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from hrsf_drake.camera_config import CameraConfig
-from hrsf_drake.diagrams.render_scene import RenderedFrame, RenderScene
+from hrsf_drake.diagrams.render_scene import RenderedFrame, render_random_frames
 from hrsf_drake.perception import dataset as dataset_io
 from hrsf_drake.perception import scene_sampling as sampling
 
@@ -78,18 +78,10 @@ def render_shard(index: int, *, seed: int, shard_size: int, camera: CameraConfig
     """The arrays of shard `index`: a pure function of its arguments."""
     rng = np.random.default_rng([seed, index])
     records = []
-    scene = None
-    for i in range(shard_size):
-        if i % frames_per_environment == 0:
-            probe = scene or RenderScene(camera)
-            environment = sampling.sample_environment(
-                rng, p_WC=probe.X_WC.translation(), view_yaw=probe.view_yaw)
-            scene = RenderScene(camera, environment)
-        sample = sampling.sample_scene(
-            rng, p_WC=scene.X_WC.translation(), view_yaw=scene.view_yaw, half_fov=scene.half_fov,
-            min_distance=min_distance, max_distance=max_distance, pose_class=pose_class,
-            clutter=environment.clutter)
-        records.append(frame_record(scene.render(sample), sample))
+    for scene, sample, frame in render_random_frames(
+            rng, camera, shard_size, frames_per_environment=frames_per_environment,
+            min_distance=min_distance, max_distance=max_distance, pose_classes=(pose_class,)):
+        records.append(frame_record(frame, sample))
     arrays = {key: np.stack([r[key] for r in records]) for key in records[0]}
     arrays["frame_id"] = np.arange(index * shard_size, (index + 1) * shard_size, dtype=np.int64)
     arrays["X_WC"] = scene.X_WC.GetAsMatrix4()

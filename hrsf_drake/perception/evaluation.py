@@ -30,7 +30,7 @@ import numpy as np
 from hrsf_drake import hull as hull_math
 from hrsf_drake.body_regions import KEYPOINTS, BodyRegion
 from hrsf_drake.perception.extraction import KEYPOINT_NAMES, REGIONS, ExtractedPoint, to_camera
-from hrsf_drake.perception.methods import Method
+from hrsf_drake.perception.methods import PAPER_PRESETS, Method
 
 DISTANCE_BINS = ((1.0, 2.0), (2.0, 3.0), (3.0, 4.0), (4.0, 5.0), (5.0, 6.0))
 WHOLE_BODY = "whole_body"
@@ -178,9 +178,9 @@ def _pct(value) -> str:
     return "-" if value is None or not math.isfinite(value) else f"{100 * value:.1f} %"
 
 
-PAPER_BOUNDS_MM = {  # Table overall_prediction_error_estimation (mm)
-    "body_recognition": (346, 767, 399), "body_segmentation": (346, 416, 334),
-    "pose_estimation": (131, 57, 206), "body_part_segmentation": (87, 71, 151)}
+# The paper's Table overall_prediction_error_estimation (mm), from its presets.
+PAPER_BOUNDS_MM = {m.value: tuple(round(1000 * b) for b in PAPER_PRESETS[m].error_bound)
+                   for m in Method}
 
 
 def markdown_tables(report: dict) -> str:
