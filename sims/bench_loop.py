@@ -2,7 +2,8 @@
 
 Prints, all measured in this one process (so that the ratios hold on a noisy machine):
 - the real-time factor of the nominal Diagram (plant and controller on the fixed trajectory, no safety
-  logic) as the baseline, and of the whole HRSF loop with oracle perception, with their ratio;
+  logic) as the baseline, and of the whole HRSF loop with the method of `--method` (default: oracle
+  body part segmentation; a plain method name runs the network and the camera), with their ratio;
 - the cost per call of the ProtectiveHull (cuboid and capsules), the SeparationMonitor and the
   VelocityLimiter, evaluated on fixed inputs with the caches invalidated each call.
 
@@ -106,7 +107,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--quick", action="store_true", help="short runs")
-    parser.add_argument("--method", default="oracle_body_part_segmentation")
+    parser.add_argument("--method", default="oracle_body_part_segmentation",
+                        help="safety approach in the loop (default: %(default)s)")
     args = parser.parse_args(argv)
     name = "quick" if args.quick else "default"
     # --quick times the first seconds of the quick scenario's cycle only.
@@ -119,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     loop = run.realtime_factor
     print(f"scenario {name!r}, method {args.method}")
     print(f"real-time factor, nominal Diagram (plant + controller, baseline): {baseline:6.2f}")
-    print(f"real-time factor, whole HRSF loop with oracle perception:        {loop:6.2f} "
+    print(f"real-time factor, whole HRSF loop ({parse_method(args.method).title}): {loop:6.2f} "
           f"({run.simulated_time:.1f} s simulated in {run.wall_time:.1f} s, monitors included)")
     print(f"ratio loop / baseline: {loop / baseline:.3f}")
     print("\ncost per call (median of 5 batches), and as a share of one 1 ms robot control step:")
