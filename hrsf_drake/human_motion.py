@@ -207,7 +207,7 @@ def _interp_smooth(times: np.ndarray, knot_t: np.ndarray, knot_v: np.ndarray) ->
     return result
 
 
-def _uniform(rng: np.random.Generator, bounds: list[float]) -> float:
+def _uniform(rng: np.random.Generator, bounds) -> float:
     return float(rng.uniform(bounds[0], bounds[1]))
 
 
@@ -233,24 +233,26 @@ def _reach(rng: np.random.Generator, sitting: bool) -> dict[str, float]:
     return _with_seat(posture, sitting)
 
 
+def _both_hands(rng: np.random.Generator, sitting: bool, *, lumbar, neck, shoulder, elbow
+                ) -> dict[str, float]:
+    """A symmetric two-handed posture, each joint drawn from its (low, high) range."""
+    posture = {"lumbar_pitch": _uniform(rng, lumbar), "neck_pitch": _uniform(rng, neck)}
+    for s in ("left", "right"):
+        posture[f"shoulder_{s}_flexion"] = _uniform(rng, shoulder)
+        posture[f"elbow_{s}"] = _uniform(rng, elbow)
+    return _with_seat(posture, sitting)
+
+
 def _bend(rng: np.random.Generator, sitting: bool) -> dict[str, float]:
     """Bending over the block, both hands on its top."""
-    posture = {"lumbar_pitch": float(rng.uniform(0.35, 0.6)),
-               "neck_pitch": float(rng.uniform(0.3, 0.6))}
-    for s in ("left", "right"):
-        posture[f"shoulder_{s}_flexion"] = float(rng.uniform(0.5, 0.9))
-        posture[f"elbow_{s}"] = float(rng.uniform(0.3, 0.7))
-    return _with_seat(posture, sitting)
+    return _both_hands(rng, sitting, lumbar=(0.35, 0.6), neck=(0.3, 0.6), shoulder=(0.5, 0.9),
+                       elbow=(0.3, 0.7))
 
 
 def _work(rng: np.random.Generator, sitting: bool) -> dict[str, float]:
     """Working at chest height with both hands (at the block or a bench)."""
-    posture = {"lumbar_pitch": float(rng.uniform(0.0, 0.2)),
-               "neck_pitch": float(rng.uniform(0.2, 0.5))}
-    for s in ("left", "right"):
-        posture[f"shoulder_{s}_flexion"] = float(rng.uniform(0.3, 0.7))
-        posture[f"elbow_{s}"] = float(rng.uniform(1.0, 1.6))
-    return _with_seat(posture, sitting)
+    return _both_hands(rng, sitting, lumbar=(0.0, 0.2), neck=(0.2, 0.5), shoulder=(0.3, 0.7),
+                       elbow=(1.0, 1.6))
 
 
 def _with_seat(posture: dict[str, float], sitting: bool) -> dict[str, float]:

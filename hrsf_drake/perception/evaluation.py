@@ -183,15 +183,17 @@ PAPER_BOUNDS_MM = {m.value: tuple(round(1000 * b) for b in PAPER_PRESETS[m].erro
                    for m in Method}
 
 
+def _reported(report: dict, methods) -> list[tuple[Method, dict]]:
+    """(method, its part of `report`) for those of `methods` that the report has, in order."""
+    return [(m, report[m.value]) for m in methods if m.value in report]
+
+
 def markdown_tables(report: dict) -> str:
     lines = ["### Position prediction error (upper bounds mean + std of |error|, camera axes)", "",
              "| method | Δx (mm) | Δy (mm) | Δz (mm) | paper Δx / Δy / Δz (mm) | failure rate | "
              "samples | hull-distance error mean ± std (mm) |",
              "|---|---|---|---|---|---|---|---|"]
-    for method in Method:
-        r = report.get(method.value)
-        if r is None:
-            continue
+    for method, r in _reported(report, Method):
         o = r["overall"]
         paper = " / ".join(str(v) for v in PAPER_BOUNDS_MM[method.value])
         lines.append(f"| {method.title} | {_mm(o.get('dx_bound'))} | {_mm(o.get('dy_bound'))} | "
@@ -202,18 +204,12 @@ def markdown_tables(report: dict) -> str:
         lines += ["", f"### Error {title}: mean ± std of |Δx|, |Δy|, |Δz| (mm), failure rate", "",
                   "| method | group | Δx | Δy | Δz | failure rate | samples |",
                   "|---|---|---|---|---|---|---|"]
-        for method in Method:
-            r = report.get(method.value)
-            if r is None:
-                continue
+        for method, r in _reported(report, Method):
             for name, s in r[key].items():
                 cells = [f"{_mm(s.get(f'd{a}_mean'))} ± {_mm(s.get(f'd{a}_std'))}" for a in "xyz"]
                 lines.append(f"| {method.title} | {name} | {' | '.join(cells)} | "
                              f"{_pct(s['failure_rate'])} | {s['n']} |")
-    for method in (Method.POSE_ESTIMATION, Method.BODY_PART_SEGMENTATION):
-        r = report.get(method.value)
-        if r is None:
-            continue
+    for method, r in _reported(report, (Method.POSE_ESTIMATION, Method.BODY_PART_SEGMENTATION)):
         bins = [bin_name(*b) for b in DISTANCE_BINS]
         cells: dict = {}
         for key, s in r["by_category_distance_target"].items():
