@@ -152,3 +152,25 @@ def require(condition: bool, field: str, message: str) -> None:
     """For `validate()` methods: raises ConfigError("field: message") unless `condition`."""
     if not condition:
         raise ConfigError(f"{field}: {message}")
+
+
+def add_scenario_arguments(parser, *, default_file: str | Path, default_name: str,
+                           quick_name: str, what: str = "scenario") -> None:
+    """The command-line options that choose a named configuration: --scenario_file,
+    --scenario_name (default `default_name`, or `quick_name` with the script's --quick) and
+    --scenario_text; `chosen_scenario_name` resolves the name after parsing."""
+    parser.add_argument("--scenario_file", default=str(default_file),
+                        help=f"YAML file of named {what}s (default: %(default)s)")
+    parser.add_argument("--scenario_name", default=None,
+                        help=f"{what} in the file (default: {default_name!r}, "
+                             f"{quick_name!r} with --quick)")
+    parser.add_argument("--scenario_text", default="",
+                        help=f"YAML applied on top of the named {what}")
+    parser.set_defaults(scenario_default_name=default_name, scenario_quick_name=quick_name)
+
+
+def chosen_scenario_name(args) -> str:
+    """The --scenario_name given, else the quick or the default name (`add_scenario_arguments`)."""
+    if args.scenario_name:
+        return args.scenario_name
+    return args.scenario_quick_name if args.quick else args.scenario_default_name

@@ -43,7 +43,7 @@ from pydrake.systems.framework import EventStatus
 
 from hrsf_drake import cell_model, contact_experiment as cx, iso15066, line_path, speed_presets
 from hrsf_drake.body_regions import BodyRegion
-from hrsf_drake.config_loading import ConfigError
+from hrsf_drake.config_loading import ConfigError, add_scenario_arguments, chosen_scenario_name
 from hrsf_drake.contact_study import (
     MAX_SPEED, ContactStudyConfig, RunOutcome, crossing_speed, judge, largest_passing_speed,
     limits_for, load_contact_study, run_perturbation, simulated_preset, time_step_for)
@@ -599,13 +599,9 @@ def _preset_from_argument(text: str) -> speed_presets.SpeedPreset:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--scenario_file", default=str(DEFAULT_SCENARIO_FILE),
-                        help="YAML file of named study configurations (default: %(default)s)")
-    parser.add_argument("--scenario_name", default=None,
-                        help=f"configuration in the file (default: {DEFAULT_SCENARIO_NAME}, "
-                             f"or {QUICK_SCENARIO_NAME} with --quick)")
-    parser.add_argument("--scenario_text", default="",
-                        help="YAML applied on top, e.g. '{regions: [hands], repeats: 1}'")
+    add_scenario_arguments(parser, default_file=DEFAULT_SCENARIO_FILE,
+                           default_name=DEFAULT_SCENARIO_NAME, quick_name=QUICK_SCENARIO_NAME,
+                           what="study configuration")
     parser.add_argument("--quick", action="store_true",
                         help="the quick configuration: two regions, two speeds, one repeat")
     parser.add_argument("--out", default=str(DEFAULT_OUT),
@@ -622,7 +618,7 @@ def main(argv: list[str] | None = None) -> int:
                              "into --out (no simulation)")
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
     args = parser.parse_args(argv)
-    name = args.scenario_name or (QUICK_SCENARIO_NAME if args.quick else DEFAULT_SCENARIO_NAME)
+    name = chosen_scenario_name(args)
     progress = None if args.quiet else (lambda line: print(line, flush=True))
     try:
         config = load_contact_study(filename=args.scenario_file, scenario_name=name,

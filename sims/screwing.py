@@ -33,7 +33,7 @@ import numpy as np
 
 from hrsf_drake import iso15066
 from hrsf_drake.body_regions import BodyRegion
-from hrsf_drake.config_loading import ConfigError
+from hrsf_drake.config_loading import ConfigError, add_scenario_arguments, chosen_scenario_name
 from hrsf_drake.diagrams.graphviz import write_graphviz
 from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
 from hrsf_drake.diagrams.screwing_runs import (
@@ -317,13 +317,8 @@ def _peak_text(peaks: dict[str, dict]) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--scenario_file", default=str(DEFAULT_SCENARIO_FILE),
-                        help="YAML file of named scenarios (default: %(default)s)")
-    parser.add_argument("--scenario_name", default=None,
-                        help=f"scenario in the file (default: {DEFAULT_SCENARIO_NAME!r}, "
-                             f"{QUICK_SCENARIO_NAME!r} with --quick)")
-    parser.add_argument("--scenario_text", default="",
-                        help="YAML applied on top of the named scenario")
+    add_scenario_arguments(parser, default_file=DEFAULT_SCENARIO_FILE,
+                           default_name=DEFAULT_SCENARIO_NAME, quick_name=QUICK_SCENARIO_NAME)
     parser.add_argument("--graphviz", metavar="FILE",
                         help="write the first method's Diagram as .dot (and .svg) here")
     parser.add_argument("--methods", nargs="+", default=list(DEFAULT_METHODS),
@@ -336,7 +331,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (%(default)s)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
-    name = args.scenario_name or (QUICK_SCENARIO_NAME if args.quick else DEFAULT_SCENARIO_NAME)
+    name = chosen_scenario_name(args)
     repetitions = args.repetitions or (1 if args.quick else DEFAULT_REPETITIONS)
     try:
         for method in args.methods:
