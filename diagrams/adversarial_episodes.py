@@ -21,7 +21,7 @@ from hrsf_drake.mutations import NO_MUTATION, mutation_by_name
 from hrsf_drake.safety_methods import parse_method
 from hrsf_drake.scenario import load_scenario
 from hrsf_drake.ssm import TERM_NAMES
-from hrsf_drake.systems.separation_monitor import NUM_SLOTS
+from hrsf_drake.systems.separation_monitor import NUM_SLOTS, region_of_slot
 from hrsf_drake.diagrams.hrsf_screwing import (
     StudySetup, build_hrsf_screwing_diagram, method_preset, prepare_study)
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
@@ -40,16 +40,25 @@ class EpisodeTask:
     scenario_file: str
     scenario_name: str = DEFAULT_BASE_SCENARIO
     workers_file: str = str(DEFAULT_WORKERS_FILE)
+    # The matrix's base scenario: an episode on another scenario is named after that scenario too.
+    base_scenario: str = DEFAULT_BASE_SCENARIO
 
     @property
     def name(self) -> str:
-        """The episode's worker as reports name it: the member, or `<scenario>:scripted` for the
-        scripted worker of a named scenario."""
-        return (f"{self.scenario_name}:{self.worker}" if self.worker == SCRIPTED
-                else self.worker)
+        """The episode's worker as reports name it: the member, or `<scenario>:<member>` (or
+        `<scenario>:scripted`, its own scripted worker) on a scenario other than the base one."""
+        return episode_name(self.scenario_name, self.worker, self.base_scenario)
 
     def key(self, seed: int) -> str:
         return f"{self.mutation}|{self.approach}|{self.name}|{seed}"
+
+
+def episode_name(scenario_name: str, worker: str,
+                 base_scenario: str = DEFAULT_BASE_SCENARIO) -> str:
+    """How reports name the worker of an episode (see `EpisodeTask.name`)."""
+    if worker == SCRIPTED or scenario_name != base_scenario:
+        return f"{scenario_name}:{worker}"
+    return worker
 
 
 @functools.lru_cache(maxsize=8)
@@ -68,11 +77,17 @@ def run_episodes(task: EpisodeTask) -> list[dict]:
     method = parse_method(task.approach)
     setup = _setup(task.scenario_file, task.scenario_name, task.workers_file, task.worker)
     parts = build_hrsf_screwing_diagram(setup, method, task.seeds[0], mutation=mutation)
-    terms = None
-    if parts.ssm_parameters is not None:  # each S_p term's largest value over the slots (m)
-        slots = [parts.ssm_parameters.slot_terms(math.inf, i) for i in range(NUM_SLOTS)]
-        terms = {name: max(getattr(t, name) for t in slots) for name in TERM_NAMES}
+    terms = slots = None
+    parameters = parts.ssm_parameters
+    if parameters is not None:  # each S_p term's largest value over the slots (m)
+        per_slot = [parameters.slot_terms(math.inf, i) for i in range(NUM_SLOTS)]
+        terms = {name: max(getattr(t, name) for t in per_slot) for name in TERM_NAMES}
         terms["t_lat_max"] = method_preset(method, setup.scenario).max_latency
+        # Per region: z_dot_max, T_s and the far S_p (for `mutations.swap_size`).
+        slots = {region_of_slot(i).value: {"z": setup.preset.speed(region_of_slot(i)),
+                                           "t_s": parameters.stopping_time[i],
+                                           "s_p": per_slot[i].total}
+                 for i in range(NUM_SLOTS) if region_of_slot(i) is not None}
     rows = []
     for seed in task.seeds:
         row = {"key": task.key(seed), "mutation": task.mutation, "approach": task.approach,
@@ -84,7 +99,7 @@ def run_episodes(task: EpisodeTask) -> list[dict]:
             row.update(error=f"{type(e).__name__}: {e}", wall_time_s=time.perf_counter() - start)
             rows.append(row)
             continue
-        row.update(terms=terms, judge=run.judge.as_dict(), monitor_violations=run.monitor.totals()["violations"],
+        row.update(terms=terms, slots=slots, judge=run.judge.as_dict(), monitor_violations=run.monitor.totals()["violations"],
                    finished=run.finished, simulated_time_s=run.simulated_time,
                    wall_time_s=run.wall_time)
         rows.append(row)

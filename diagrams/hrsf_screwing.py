@@ -246,7 +246,8 @@ def _add_network_perception(builder: DiagramBuilder, robot: RobotPlant, method: 
         fps=config.fps, depth_noise=DepthNoiseConfig(enabled=config.depth_noise)))
     perception = add_perception(builder, robot.plant, camera, method.perception,
                                 latency=config.model_latency, threads=config.threads,
-                                known=(robot.model.iiwa, robot.model.cell), name="perception")
+                                known=(robot.model.iiwa, robot.model.cell), name="perception",
+                                stall=config.stall_window)
     if config.model_latency is not None:
         return perception, camera, perception.worst_case_latency()
     return perception, camera, max(1.0 / config.fps,
@@ -383,7 +384,8 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
                 processing_time=oracle_processing_time(preset, scenario),
                 error=OracleErrorModel(error_distribution(method, preset, scenario),
                                        scenario.perception.dropout_probability),
-                seed=seed, surface_spacing=scenario.perception.surface_spacing))
+                seed=seed, surface_spacing=scenario.perception.surface_spacing,
+                stall=scenario.perception.stall_window))
             builder.Connect(human_position, perception.GetInputPort("human_position"))
             sensing = perception.worst_case_latency()
         else:

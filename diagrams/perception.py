@@ -24,8 +24,8 @@ from hrsf_drake.systems.perception import Perception
 def add_perception(builder: DiagramBuilder, plant: MultibodyPlant, camera: Camera,
                    method: Method | str, *, hull: OutputPort | None = None, weights=None,
                    latency: float | None = None, t_cap: float | None = None, threads: int = 2,
-                   known: Sequence[ModelInstanceIndex] | None = None, name: str | None = None
-                   ) -> Perception:
+                   known: Sequence[ModelInstanceIndex] | None = None, name: str | None = None,
+                   stall: tuple[float, float] | None = None) -> Perception:
     """A `Perception` system for `method` with the committed weights (or `weights`), its image inputs
     connected to `camera`, its hull input to `hull` when given (else left for the caller).
 
@@ -33,7 +33,8 @@ def add_perception(builder: DiagramBuilder, plant: MultibodyPlant, camera: Camer
     None takes one frame period of the camera (exposure and transfer of a frame). The camera's pose
     X_WC is read from `plant`'s default context: the camera must be on a body that does not move.
     `known` (the model instances of the robot and the cell) turns on the known-scene filter on the
-    camera's label image (which the camera must then render).
+    camera's label image (which the camera must then render). `stall`: a fault window in which no
+    frame is taken (`PerceptionPipeline`).
     """
     method = Method.parse(method) if isinstance(method, str) else method
     X_WC = camera_pose_in_world(plant, plant.CreateDefaultContext(), camera.config)
@@ -41,7 +42,7 @@ def add_perception(builder: DiagramBuilder, plant: MultibodyPlant, camera: Camer
     system = builder.AddNamedSystem(name or f"perception_{method.value}", Perception(
         runner, frame_period=camera.config.period, latency=latency,
         t_cap=camera.config.period if t_cap is None else t_cap,
-        known_labels=None if known is None else model_labels(plant, known)))
+        known_labels=None if known is None else model_labels(plant, known), stall=stall))
     builder.Connect(camera.color_image, system.GetInputPort("color_image"))
     builder.Connect(camera.depth_image, system.GetInputPort("depth_image"))
     if known is not None:

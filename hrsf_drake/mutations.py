@@ -11,7 +11,7 @@ argument `mutation`) into an otherwise unchanged system. A mutation test (`tests
   scaled;
 - NO_PERSON taken as clear: the presence logic switched off (a frame without a person is trusted as "nobody");
 - region labels swapped: the perception output's hands and thighs exchanged (the limiter applies the wrong
-  region's z_dot_max);
+  region's z_dot_max); `swap_size` bounds what it can take from the margins;
 - the limiter bypassed: the robot always gets its full speed;
 - stale frames accepted: the limiter's staleness check switched off.
 
@@ -21,9 +21,18 @@ Plain Python: no Drake.
 from __future__ import annotations
 
 import dataclasses
+import math
 
+from hrsf_drake import iso13855
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.ssm import TERM_NAMES
+
+# A region that enters S_p ahead of a neighbour, with the most it leads by (m): the hand leads the
+# lower arm by the hand's length, wrist to fingertip, 0.19 m (0.108 H; models/mannequin/
+# make_mannequin.py, HAND_SEMI_AXES).
+LEADS: dict[BodyRegion, tuple[BodyRegion, float]] = {
+    BodyRegion.HANDS: (BodyRegion.LOWER_ARMS, 0.19),
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -81,6 +90,31 @@ MUTATIONS: dict[str, Mutation] = {m.name: m for m in (
     Mutation("stale_frames_accepted", "stale perception frames accepted (no age check)",
              accept_stale=True),
 )}
+
+
+def swap_size(slots: dict[str, dict[str, float]], a: BodyRegion, b: BodyRegion) -> float:
+    """The most (m) that exchanging the labels of regions `a` and `b` can take from the judge's
+    margins, from each slot's configured `z` (z_dot_max, m/s), `t_s` (T_s, s) and `s_p` (far S_p,
+    m) by region name; math.inf where it has no bound.
+
+    For each direction (x's points labelled y): x is found inside S_p later by
+    max(0, S_p,x - S_p,y); where y's z_dot_max is higher than x's, the robot keeps y's cap while x
+    is the only region inside S_p. That lasts until x's neighbour (`LEADS`; the swap leaves it
+    alone, and its z_dot_max must be at most x's) crosses S_p too, at most lead / v_hand later
+    (ISO 13855's hand-arm speed), plus the longer braking down to x's speed (T_s,x - T_s,y): a
+    worker at v_h and the robot at y's cap close by (v_h + z_y) times that. Without a neighbour
+    that bounds it, the higher cap can last: no bound."""
+    sizes = []
+    for x, y in ((a, b), (b, a)):
+        sx, sy = slots[x.value], slots[y.value]
+        size = max(0.0, sx["s_p"] - sy["s_p"])
+        if sy["z"] > sx["z"]:
+            if x not in LEADS or slots[LEADS[x][0].value]["z"] > sx["z"]:
+                return math.inf
+            dt = LEADS[x][1] / iso13855.HAND_ARM_SPEED + max(0.0, sx["t_s"] - sy["t_s"])
+            size += (iso13855.WALKING_SPEED + sy["z"]) * dt
+        sizes.append(size)
+    return max(sizes)
 
 
 def mutation_by_name(name: str) -> Mutation:

@@ -259,6 +259,13 @@ class PerceptionConfig:
     depth_noise: bool = True
     # Torch threads of the networks in the loop.
     threads: int = 2
+    # A fault for fail-safe tests: [start, end] (s) in which the camera delivers no frame (a hung
+    # camera or network; systems/perception_pipeline.py). Empty: none.
+    stall: list[float] = dataclasses.field(default_factory=list)
+
+    @property
+    def stall_window(self) -> tuple[float, float] | None:
+        return (self.stall[0], self.stall[1]) if self.stall else None
 
     def validate(self):
         require(_finite_positive(self.fps) and self.fps <= 1000, "fps",
@@ -278,6 +285,9 @@ class PerceptionConfig:
                                                0 <= self.model_latency <= 2), "model_latency",
                 f"must be null (measured) or seconds in [0, 2], got {self.model_latency}")
         require(1 <= self.threads <= 64, "threads", f"must be in [1, 64], got {self.threads}")
+        require(not self.stall or (len(self.stall) == 2 and all(map(math.isfinite, self.stall))
+                                   and 0 <= self.stall[0] < self.stall[1]), "stall",
+                f"needs [] or [start, end] with 0 <= start < end s, got {self.stall}")
         require(0.005 <= self.surface_spacing <= 0.2, "surface_spacing",
                 f"must be in [0.005, 0.2] m, got {self.surface_spacing}")
 

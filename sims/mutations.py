@@ -32,9 +32,9 @@ from pathlib import Path
 
 from hrsf_drake.adversary import DEFAULT_WORKERS_FILE, worker_names
 from hrsf_drake.diagrams.adversarial_episodes import (
-    DEFAULT_BASE_SCENARIO, SCRIPTED, EpisodeTask, run_episodes)
+    DEFAULT_BASE_SCENARIO, SCRIPTED, EpisodeTask, episode_name, run_episodes)
 from hrsf_drake.iso13855 import WALKING_SPEED
-from hrsf_drake.mutations import MUTATIONS, NO_MUTATION
+from hrsf_drake.mutations import MUTATIONS, NO_MUTATION, swap_size
 from hrsf_drake.safety_methods import DEFAULT_METHODS, ORACLE_PREFIX
 
 SCENARIO_FILE = Path(__file__).resolve().parent / "scenarios.yaml"
@@ -43,27 +43,29 @@ DEFAULT_SEEDS = 20
 SEEDS_PER_TASK = 5
 QUICK_WORKERS = ("walk_at_tool", "hand_thrust", "lunge_hand_first")
 QUICK_APPROACHES = ("oracle_body_part_segmentation", "oracle_body_recognition", "laser_scanner")
-# Named scenarios whose own scripted worker joins the library for the camera approaches only: the
-# blind spot behind the robot, which the coverage check refuses and the presence logic must hold (the
-# laser scanner has no presence logic, and is refused there).
-CAMERA_SCENARIOS = ("blind_spot",)
+# Episodes on other named scenarios (scenario, worker: a member or SCRIPTED, its own scripted
+# worker) that join the library for the camera approaches only: the blind spot behind the robot,
+# which the coverage check refuses and the presence logic must hold (the laser scanner has no
+# presence logic, and is refused there), and a camera that hangs for 5.5 s while the worker walks
+# at the tool (the limiter's age check must hold it; the scanner has no camera).
+CAMERA_EPISODES = (("blind_spot", SCRIPTED), ("perception_stall", "walk_at_tool"))
 
 
 def _tasks(mutation: str, approaches, workers, seeds, done: set[str], args) -> list[EpisodeTask]:
     """The episodes not yet in `done`, seed chunk by seed chunk (so that a flag comes early): every
     approach with every worker of the library on the base scenario, and the camera approaches with
-    the scripted workers of CAMERA_SCENARIOS."""
+    the episodes of CAMERA_EPISODES."""
     episodes = [(approach, worker, args.scenario_name) for approach in approaches
                 for worker in workers]
     if not args.no_camera_scenarios:
-        episodes += [(approach, SCRIPTED, name) for approach in approaches
-                     if approach.startswith(ORACLE_PREFIX) for name in CAMERA_SCENARIOS]
+        episodes += [(approach, worker, name) for approach in approaches
+                     if approach.startswith(ORACLE_PREFIX) for name, worker in CAMERA_EPISODES]
     tasks = []
     for start in range(0, len(seeds), SEEDS_PER_TASK):
         chunk = seeds[start:start + SEEDS_PER_TASK]
         for approach, worker, scenario_name in episodes:
             task = EpisodeTask(approach, worker, mutation, (), str(args.scenario_file),
-                               scenario_name, str(args.workers_file))
+                               scenario_name, str(args.workers_file), args.scenario_name)
             todo = tuple(s for s in chunk if task.key(s) not in done)
             if todo:
                 tasks.append(dataclasses.replace(task, seeds=todo))
@@ -162,16 +164,20 @@ def baseline_table(rows: list[dict], approaches) -> tuple[list[dict], str]:
 
 def _sizes(name: str, baseline: list[dict]) -> dict[str, float] | None:
     """Per approach, the distance (m) a mutation takes from S_p, where it has one: the dropped term
-    (its largest value over the slots), half of Z_d, or v_h times the hidden delay."""
+    (its largest value over the slots), half of Z_d, v_h times the hidden delay, or the bound of a
+    region swap (`hrsf_drake.mutations.swap_size`)."""
     mutation = MUTATIONS[name]
-    if not (mutation.term_factors or mutation.hidden_latency or mutation.hidden_latency_fraction):
+    if not (mutation.term_factors or mutation.hidden_latency or mutation.hidden_latency_fraction
+            or mutation.swapped_regions):
         return None
     sizes: dict[str, float] = {}
     for row in baseline:
         terms = row.get("terms")
-        if not terms:
+        if not terms or (mutation.swapped_regions and not row.get("slots")):
             continue
-        if mutation.term_factors:
+        if mutation.swapped_regions:
+            size = swap_size(row["slots"], *mutation.swapped_regions)
+        elif mutation.term_factors:
             size = sum((1 - f) * terms[term] for term, f in mutation.term_factors)
         else:
             size = WALKING_SPEED * mutation.extra_latency(terms["t_lat_max"])
@@ -197,7 +203,7 @@ def mutation_table(rows: list[dict], baseline: list[dict], names) -> tuple[list[
     for name in names:
         mine = [r for r in rows if r["mutation"] == name and r.get("error") is None]
         hits = [r for r in mine if r["judge"]["violations"] > 0]
-        sizes = _sizes(name, baseline)
+        sizes = _sizes(name, baseline + mine)
         if hits:
             verdict = "flagged"
             first = min(hits, key=lambda r: (r["seed"], r["approach"], r["worker"]))
@@ -247,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="the base scenario the workers go into (%(default)s)")
     parser.add_argument("--workers_file", default=str(DEFAULT_WORKERS_FILE))
     parser.add_argument("--no_camera_scenarios", "--no-camera-scenarios", action="store_true",
-                        help=f"leave out the scripted workers of {list(CAMERA_SCENARIOS)}")
+                        help=f"leave out the episodes on {[n for n, _ in CAMERA_EPISODES]}")
     parser.add_argument("--no_progress", "--no-progress", action="store_true")
     args = parser.parse_args(argv)
     seeds = list(range(args.seed, args.seed + (args.seeds or (1 if args.quick else DEFAULT_SEEDS))))
@@ -281,7 +287,7 @@ def main(argv: list[str] | None = None) -> int:
                  if not any(_flagged(r) for r in rows.values() if r["mutation"] == name)]
         run_matrix(tasks, rows, log, jobs=args.jobs, stop_when_flagged=True,
                    progress=not args.no_progress)
-    names_run = set(workers) | {f"{n}:{SCRIPTED}" for n in CAMERA_SCENARIOS
+    names_run = set(workers) | {episode_name(n, w, args.scenario_name) for n, w in CAMERA_EPISODES
                                 if not args.no_camera_scenarios}
     keep = [r for r in rows.values() if r["worker"] in names_run and r["seed"] in seeds]
     baseline = [r for r in keep if r["mutation"] == NO_MUTATION.name]
@@ -290,7 +296,7 @@ def main(argv: list[str] | None = None) -> int:
     mut_rows, mut_text = mutation_table([r for r in keep if r["approach"] in oracles],
                                         oracle_baseline, names)
     extra = ("" if args.no_camera_scenarios else
-             f" (+ the scripted worker of {', '.join(CAMERA_SCENARIOS)} for the camera approaches)")
+             f" (+ {', '.join(f'{n}:{w}' for n, w in CAMERA_EPISODES)} for the camera approaches)")
     head = (f"Adversarial matrix: {len(workers)} workers{extra} x {len(seeds)} seed(s) (seeds "
             f"{seeds[0]}..{seeds[-1]}), base scenario {args.scenario_name!r}, judged by "
             f"hrsf_drake/judge.py\n")

@@ -89,3 +89,12 @@ blind_spot:
     enforce_coverage: false
   simulation:
     max_time: 60.0
+
+# A fault for the limiter's age check: the camera (or the network) hangs from 0.5 s to 6 s, while
+# `sims/mutations.py` sends the `walk_at_tool` worker at the tool: the last frame, taken when the
+# worker was still far away, grows stale, and the limiter must hold the restrictive speed until
+# frames come again (the mutation "stale frames accepted" is the defect that would not).
+#   python sims/screwing.py --scenario_name perception_stall --worker walk_at_tool
+perception_stall:
+  perception:
+    stall: [0.5, 6.0]

@@ -92,9 +92,10 @@ class OraclePerception(PerceptionPipeline):
 
     def __init__(self, *, method: Method, mannequin: MannequinModel, camera: CameraView,
                  frame_period: float, processing_time: float, error: OracleErrorModel,
-                 seed: int, surface_spacing: float = 0.04):
+                 seed: int, surface_spacing: float = 0.04,
+                 stall: tuple[float, float] | None = None):
         super().__init__(method=f"oracle_{method.value}", frame_period=frame_period,
-                         processing_time=processing_time)
+                         processing_time=processing_time, stall=stall)
         self._kind = method
         self._plant = mannequin.plant
         self._instance = mannequin.instance

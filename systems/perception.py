@@ -54,11 +54,12 @@ class Perception(PerceptionPipeline):
 
     def __init__(self, method: PerceptionMethod, *, frame_period: float,
                  latency: float | None = None, t_cap: float = 0.0,
-                 known_labels: Sequence[int] | None = None):
+                 known_labels: Sequence[int] | None = None,
+                 stall: tuple[float, float] | None = None):
         if not t_cap >= 0:
             raise ValueError(f"t_cap must be >= 0 s, got {t_cap}")
         super().__init__(method=method.method.value, frame_period=frame_period,
-                         processing_time=latency, capture_time=t_cap)
+                         processing_time=latency, capture_time=t_cap, stall=stall)
         self._runner = method
         k = method.intrinsics
         self._color = self.DeclareAbstractInputPort(

@@ -66,15 +66,22 @@ class PerceptionPipeline(LeafSystem):
 
     Fails safe: an exception in `_process` becomes a FAILED output (with the exception's message),
     released like any other; the safety logic treats it as the most restrictive case.
+
+    `stall` ([start, end) s, a fault for fail-safe tests): the camera or the network hangs: no frame
+    is taken in that window, so the latest output grows stale (the limiter's age check must catch
+    it; `hrsf_drake.mutations`' "stale frames accepted" is the defect that would not).
     """
 
     def __init__(self, *, method: str, frame_period: float, processing_time: float | None,
-                 capture_time: float = 0.0):
+                 capture_time: float = 0.0, stall: tuple[float, float] | None = None):
         super().__init__()
         if not frame_period > 0:
             raise ValueError(f"frame_period must be > 0 s, got {frame_period}")
         if processing_time is not None and not processing_time >= 0:
             raise ValueError(f"processing_time must be >= 0 s, got {processing_time}")
+        if stall is not None and not (len(stall) == 2 and 0 <= stall[0] < stall[1]):
+            raise ValueError(f"stall needs [start, end] with 0 <= start < end s, got {stall}")
+        self._stall = None if stall is None else (float(stall[0]), float(stall[1]))
         self._method = method
         self._frame_period = frame_period
         self._processing_time = processing_time
@@ -108,6 +115,14 @@ class PerceptionPipeline(LeafSystem):
         ticks = max(1, math.ceil(self._processing_time / self._frame_period - 1e-9))
         return ticks * self._frame_period + self._processing_time
 
+    @property
+    def stall(self) -> tuple[float, float] | None:
+        """The window [start, end) (s) in which no frame is taken (a fault), or None."""
+        return self._stall
+
+    def _stalled(self, t: float) -> bool:
+        return self._stall is not None and self._stall[0] - _TIME_EPS <= t < self._stall[1]
+
     def _process(self, context, capture_time: float) -> FrameResult:
         raise NotImplementedError
 
@@ -121,7 +136,7 @@ class PerceptionPipeline(LeafSystem):
         if pending is not None and pending.release_time <= t + _TIME_EPS:
             pending, published = None, pending
         busy_until, frames = current.busy_until, current.frames_processed
-        if pending is None and t + _TIME_EPS >= busy_until:
+        if pending is None and t + _TIME_EPS >= busy_until and not self._stalled(t):
             start = time.perf_counter()
             try:
                 result = self._process(context, t)

@@ -16,7 +16,7 @@ from conftest import ROOT, load_sim
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.diagrams.adversarial_episodes import EpisodeTask, run_episodes
 from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
-from hrsf_drake.mutations import MUTATIONS, NO_MUTATION, Mutation, mutation_by_name
+from hrsf_drake.mutations import MUTATIONS, NO_MUTATION, Mutation, mutation_by_name, swap_size
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
 from hrsf_drake.safety_methods import parse_method
 from hrsf_drake.scenario import load_scenario
@@ -119,6 +119,7 @@ def test_swapping_regions_exchanges_hands_and_thighs_only():
 # The fast cases of the matrix: (base scenario, worker, mutation) that the judge flags, on the oracle
 # with the smallest S_p margin; the unmutated system on the same episode shows zero.
 FAST_CASES = [("blind_spot", "scripted", "no_person_clear"),
+              ("perception_stall", "walk_at_tool", "stale_frames_accepted"),
               ("default", "walk_at_tool", "limiter_bypassed"),
               ("default", "lunge_hand_first", "drop_s_h")]
 
@@ -139,6 +140,32 @@ def test_the_judge_flags_the_mutation_and_not_the_system(scenario_name, worker, 
     assert clean["violations"] == 0, clean
     assert broken["violations"] > 0, broken
     assert broken["min_margin_m"] < 0 <= clean["min_margin_m"]
+
+
+def _slots(**changes):
+    """Per-region z_dot_max, T_s and S_p as the episodes record them: the paper's speeds."""
+    slots = {r.value: {"z": 0.05, "t_s": 0.19, "s_p": 2.3} for r in BodyRegion}
+    for region in ("hands", "lower_arms", "upper_arms", "chest"):
+        slots[region] = {"z": 0.1, "t_s": 0.18, "s_p": 2.29}
+    slots["thighs"] = {"z": 0.2, "t_s": 0.16, "s_p": 2.25}
+    for region, values in changes.items():
+        slots[region] = {**slots[region], **values}
+    return slots
+
+
+def test_a_swap_is_bounded_by_the_lead_of_the_hand_over_the_lower_arm():
+    a, b = MUTATIONS["swap_hands_thighs"].swapped_regions
+    # Hands labelled thighs keep the thighs' 0.2 m/s until the lower arm (0.1 m/s) crosses S_p:
+    # 0.19 m at 2.0 m/s, plus the longer braking 0.18 - 0.16 s; closing at 1.6 + 0.2 m/s; and the
+    # hands are found 0.04 m later (S_p 2.29 against the thighs' 2.25).
+    expected = 0.04 + (1.6 + 0.2) * (0.19 / 2.0 + 0.02)
+    assert swap_size(_slots(), a, b) == pytest.approx(expected)
+    # Thighs labelled hands: found later by S_p difference, at a lower cap (no time term).
+    assert swap_size(_slots(thighs={"s_p": 3.0}), a, b) == pytest.approx(0.71)
+    # A lower arm allowed faster than the hand does not end the hand's window: no bound.
+    assert swap_size(_slots(lower_arms={"z": 0.2}), a, b) == math.inf
+    # Labels of equal speed and S_p take nothing.
+    assert swap_size(_slots(thighs={"z": 0.1, "t_s": 0.18, "s_p": 2.29}), a, b) == 0.0
 
 
 def test_the_matrix_script_prints_a_verdict_per_mutation(tmp_path, capsys):

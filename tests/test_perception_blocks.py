@@ -22,8 +22,9 @@ PERIOD = 1 / 30
 class _Scripted(PerceptionPipeline):
     """A method that reports one whole-body point at x = capture time, or raises, or sleeps."""
 
-    def __init__(self, processing_time, *, fail=False, sleep=0.0):
-        super().__init__(method="scripted", frame_period=PERIOD, processing_time=processing_time)
+    def __init__(self, processing_time, *, fail=False, sleep=0.0, stall=None):
+        super().__init__(method="scripted", frame_period=PERIOD, processing_time=processing_time,
+                         stall=stall)
         self._fail, self._sleep = fail, sleep
 
     def _process(self, context, capture_time):
@@ -79,6 +80,22 @@ def test_an_exception_in_the_method_becomes_a_failed_frame():
     out = outputs[-1][1]
     assert out.status is PerceptionStatus.FAILED
     assert "model exploded" in out.message and out.problem() is not None
+
+
+def test_a_stalled_pipeline_takes_no_frame_and_its_output_grows_stale():
+    system = _Scripted(processing_time=0.05, stall=(0.3, 0.6))
+    assert system.stall == (0.3, 0.6)
+    _, outputs = _run(system, 1.0)
+    captures = sorted({out.capture_time for _, out in outputs if out is not None})
+    assert not any(0.3 - 1e-9 <= c < 0.6 for c in captures), captures
+    assert captures[-1] > 0.6  # frames come again after the stall
+    # In the stall the latest output is the last frame before it, older and older.
+    during = [(t, out) for t, out in outputs if 0.45 < t < 0.6]
+    assert during and all(out.capture_time < 0.3 for _, out in during)
+    assert max(t - out.capture_time for t, out in during) > 0.25
+    for bad in ((0.5, 0.5), (-1.0, 1.0), (1.0,)):
+        with pytest.raises(ValueError, match="stall"):
+            _Scripted(processing_time=0.05, stall=bad)
 
 
 def test_measured_latency_is_the_wall_time():

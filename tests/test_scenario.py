@@ -39,6 +39,8 @@ def test_layers_file_then_name_then_text():
     ("{simulation: {settle_time: .nan}}", "simulation.settle_time"),
     ("{judge: {period: 0.01}}", "judge.period"),
     ("{judge: {gate: 0}}", "judge.gate"),
+    ("{perception: {stall: [2, 1]}}", "perception.stall"),
+    ("{perception: {stall: [1]}}", "perception.stall"),
 ])
 def test_bad_keys_and_values_name_the_field(text, field):
     with pytest.raises(ConfigError, match=field):
