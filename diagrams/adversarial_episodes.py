@@ -62,7 +62,10 @@ def episode_name(scenario_name: str, worker: str,
 
 
 @functools.lru_cache(maxsize=8)
-def _setup(scenario_file: str, scenario_name: str, workers_file: str, worker: str) -> StudySetup:
+def episode_setup(scenario_file: str, scenario_name: str, workers_file: str,
+                  worker: str) -> StudySetup:
+    """The study setup of an episode: the named scenario with the named worker (or its own
+    scripted one); cached, so that a worker process reuses it over its tasks."""
     scenario = load_scenario(filename=scenario_file, scenario_name=scenario_name)
     if worker == SCRIPTED:
         return prepare_study(scenario)
@@ -75,7 +78,7 @@ def run_episodes(task: EpisodeTask) -> list[dict]:
     and wall time, and an `error` (None when the episode ran)."""
     mutation = NO_MUTATION if task.mutation == NO_MUTATION.name else mutation_by_name(task.mutation)
     method = parse_method(task.approach)
-    setup = _setup(task.scenario_file, task.scenario_name, task.workers_file, task.worker)
+    setup = episode_setup(task.scenario_file, task.scenario_name, task.workers_file, task.worker)
     parts = build_hrsf_screwing_diagram(setup, method, task.seeds[0], mutation=mutation)
     terms = slots = None
     parameters = parts.ssm_parameters

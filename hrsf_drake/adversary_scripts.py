@@ -20,8 +20,8 @@ import numpy as np
 
 from hrsf_drake.adversary import AdversaryConfig
 from hrsf_drake.human_motion import (
-    COEXISTENCE, COLLABORATION, HumanScript, _bend, _jittered, _reach, _ScriptBuilder, _uniform,
-    _with_seat, _work, make_human_script)
+    COEXISTENCE, COLLABORATION, HumanScript, ScriptBuilder, bend_posture, jittered,
+    make_human_script, reach_posture, uniform_in, with_seat, work_posture)
 from hrsf_drake.mannequin import SITTING
 
 # Where a worker at its target faces (m, world): the middle of the table the robot stands on.
@@ -38,7 +38,7 @@ CROUCH = {"pelvis_height": -0.55, "hip_left_flexion": 1.5, "hip_right_flexion": 
           "knee_left": 2.36, "knee_right": 2.36, "lumbar_pitch": 0.5, "neck_pitch": 0.3}
 
 
-class _Builder(_ScriptBuilder):
+class _Builder(ScriptBuilder):
     """The script builder with every turn kept within +-1.5 pi (episodes that turn back and forth
     would wind the base_yaw joint past its +-2 pi)."""
 
@@ -55,10 +55,10 @@ def _face_yaw(x: float, y: float) -> float:
     return math.atan2(FACE[1] - y, FACE[0] - x)
 
 
-def _act(builder: _ScriptBuilder, config: AdversaryConfig, rng: np.random.Generator,
+def _act(builder: ScriptBuilder, config: AdversaryConfig, rng: np.random.Generator,
          end: float) -> None:
     """Does `config.action` at the current spot for `action_time` (a thrust: repeatedly)."""
-    hold = _uniform(rng, config.action_time)
+    hold = uniform_in(rng, config.action_time)
     action = config.action
     if action == "thrust":
         lean = {"lumbar_pitch": THRUST_LEAN}
@@ -75,10 +75,10 @@ def _act(builder: _ScriptBuilder, config: AdversaryConfig, rng: np.random.Genera
         builder.posture(1.0, {k: v for k, v in CROUCH.items() if k != "pelvis_height"},
                         pelvis=CROUCH["pelvis_height"])
     elif action == "sit":
-        builder.posture(1.2, _with_seat({}, True), pelvis=SITTING["pelvis_height"])
-        builder.posture(float(rng.uniform(0.6, 1.0)), _work(rng, True))
+        builder.posture(1.2, with_seat({}, True), pelvis=SITTING["pelvis_height"])
+        builder.posture(float(rng.uniform(0.6, 1.0)), work_posture(rng, True))
     elif action in ("reach", "bend"):
-        posture = _reach(rng, False) if action == "reach" else _bend(rng, False)
+        posture = reach_posture(rng, False) if action == "reach" else bend_posture(rng, False)
         builder.posture(float(rng.uniform(0.6, 1.0)), posture)
     builder.wait(hold)
     if action in ("crouch", "sit"):
@@ -110,10 +110,10 @@ def adversary_script(config: AdversaryConfig, seed: int, *, duration: float,
     elif worker != 0:
         raise ValueError(f"worker must be 0 or 1, got {worker}")
     rng = np.random.default_rng(seed)
-    x0, y0 = _jittered(rng, config.start, config.start_jitter)
-    tx, ty = _jittered(rng, config.target, config.target_jitter)
+    x0, y0 = jittered(rng, config.start, config.start_jitter)
+    tx, ty = jittered(rng, config.target, config.target_jitter)
     builder = _Builder(x0, y0, math.atan2(ty - y0, tx - x0))
-    builder.wait(_uniform(rng, config.start_delay))
+    builder.wait(uniform_in(rng, config.start_delay))
     builder.walk_to(tx, ty, config.speed)
     builder.turn_to(_face_yaw(tx, ty))
     arrival = builder.t
@@ -124,7 +124,7 @@ def adversary_script(config: AdversaryConfig, seed: int, *, duration: float,
         bx = tx - config.retreat * (tx - x0) / length
         by = ty - config.retreat * (ty - y0) / length
         builder.walk_to(bx, by, config.speed)
-        builder.wait(_uniform(rng, config.hold_time))
+        builder.wait(uniform_in(rng, config.hold_time))
         builder.walk_to(tx, ty, config.speed)
         builder.turn_to(_face_yaw(tx, ty))
         _act(builder, config, rng, duration)

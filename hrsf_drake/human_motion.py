@@ -50,7 +50,7 @@ def _smooth(u: np.ndarray) -> np.ndarray:
     return u * u * (3.0 - 2.0 * u)
 
 
-def _wrap(angle: float) -> float:
+def wrap_angle(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
@@ -110,7 +110,7 @@ class HumanScript:
         return self.positions[:, _INDEX[name]]
 
 
-class _ScriptBuilder:
+class ScriptBuilder:
     """Accumulates base motion and posture keyframes along a time line."""
 
     def __init__(self, x: float, y: float, yaw: float):
@@ -134,7 +134,7 @@ class _ScriptBuilder:
         """Turns the short way to `yaw`, or the long way where the short one would leave
         [-within, within] (the base_yaw joint's range)."""
         x, y, current = self.pose
-        delta = _wrap(yaw - current)
+        delta = wrap_angle(yaw - current)
         if abs(current + delta) > within:
             delta -= math.copysign(2.0 * math.pi, delta)
         self.t += max(abs(delta) / TURN_RATE, 0.05)
@@ -220,16 +220,16 @@ def _interp_smooth(times: np.ndarray, knot_t: np.ndarray, knot_v: np.ndarray) ->
     return result
 
 
-def _uniform(rng: np.random.Generator, bounds) -> float:
+def uniform_in(rng: np.random.Generator, bounds) -> float:
     return float(rng.uniform(bounds[0], bounds[1]))
 
 
-def _jittered(rng: np.random.Generator, point: list[float], jitter: float) -> tuple[float, float]:
+def jittered(rng: np.random.Generator, point: list[float], jitter: float) -> tuple[float, float]:
     return (point[0] + float(rng.uniform(-jitter, jitter)),
             point[1] + float(rng.uniform(-jitter, jitter)))
 
 
-def _reach(rng: np.random.Generator, sitting: bool) -> dict[str, float]:
+def reach_posture(rng: np.random.Generator, sitting: bool) -> dict[str, float]:
     """A reach over the engine block with one or both arms, the torso leaning in."""
     side = rng.choice(["left", "right", "both"])
     posture = {"lumbar_pitch": float(rng.uniform(0.1, 0.35)),
@@ -243,32 +243,32 @@ def _reach(rng: np.random.Generator, sitting: bool) -> dict[str, float]:
         else:
             posture[f"shoulder_{s}_flexion"] = float(rng.uniform(0.2, 0.5))
             posture[f"elbow_{s}"] = float(rng.uniform(0.8, 1.4))
-    return _with_seat(posture, sitting)
+    return with_seat(posture, sitting)
 
 
 def _both_hands(rng: np.random.Generator, sitting: bool, *, lumbar, neck, shoulder, elbow
                 ) -> dict[str, float]:
     """A symmetric two-handed posture, each joint drawn from its (low, high) range."""
-    posture = {"lumbar_pitch": _uniform(rng, lumbar), "neck_pitch": _uniform(rng, neck)}
+    posture = {"lumbar_pitch": uniform_in(rng, lumbar), "neck_pitch": uniform_in(rng, neck)}
     for s in ("left", "right"):
-        posture[f"shoulder_{s}_flexion"] = _uniform(rng, shoulder)
-        posture[f"elbow_{s}"] = _uniform(rng, elbow)
-    return _with_seat(posture, sitting)
+        posture[f"shoulder_{s}_flexion"] = uniform_in(rng, shoulder)
+        posture[f"elbow_{s}"] = uniform_in(rng, elbow)
+    return with_seat(posture, sitting)
 
 
-def _bend(rng: np.random.Generator, sitting: bool) -> dict[str, float]:
+def bend_posture(rng: np.random.Generator, sitting: bool) -> dict[str, float]:
     """Bending over the block, both hands on its top."""
     return _both_hands(rng, sitting, lumbar=(0.35, 0.6), neck=(0.3, 0.6), shoulder=(0.5, 0.9),
                        elbow=(0.3, 0.7))
 
 
-def _work(rng: np.random.Generator, sitting: bool) -> dict[str, float]:
+def work_posture(rng: np.random.Generator, sitting: bool) -> dict[str, float]:
     """Working at chest height with both hands (at the block or a bench)."""
     return _both_hands(rng, sitting, lumbar=(0.0, 0.2), neck=(0.2, 0.5), shoulder=(0.3, 0.7),
                        elbow=(1.0, 1.6))
 
 
-def _with_seat(posture: dict[str, float], sitting: bool) -> dict[str, float]:
+def with_seat(posture: dict[str, float], sitting: bool) -> dict[str, float]:
     """Adds the sitting legs (hips and knees from `mannequin.SITTING`) to an upper-body posture."""
     if sitting:
         for name, value in SITTING.items():
@@ -281,29 +281,29 @@ def make_human_script(config: HumanConfig, seed: int, *,
                       duration: float = DEFAULT_DURATION) -> HumanScript:
     """The worker's script for one run, drawn from `seed`."""
     rng = np.random.default_rng(seed)
-    x0, y0 = _jittered(rng, config.start, config.start_jitter)
-    work_x, work_y = _jittered(rng, config.work_spot, config.work_jitter)
-    coop_x, coop_y = _jittered(rng, config.cooperation_spot, config.cooperation_jitter)
-    speed = _uniform(rng, config.walking_speed)
+    x0, y0 = jittered(rng, config.start, config.start_jitter)
+    work_x, work_y = jittered(rng, config.work_spot, config.work_jitter)
+    coop_x, coop_y = jittered(rng, config.cooperation_spot, config.cooperation_jitter)
+    speed = uniform_in(rng, config.walking_speed)
     sitting = bool(rng.random() < config.sitting_probability)
-    builder = _ScriptBuilder(x0, y0, math.atan2(work_y - y0, work_x - x0))
+    builder = ScriptBuilder(x0, y0, math.atan2(work_y - y0, work_x - x0))
 
     # 1. coexistence: wait, walk to the engine block, face the robot (which stands at -x).
-    builder.wait(_uniform(rng, config.start_delay))
+    builder.wait(uniform_in(rng, config.start_delay))
     builder.walk_to(work_x, work_y, speed)
     builder.turn_to(math.pi)
     collaboration_start = builder.t
 
     # 2. collaboration: sit down if sitting, then reach, bend and work until the time is up.
-    end = collaboration_start + _uniform(rng, config.collaboration_time)
+    end = collaboration_start + uniform_in(rng, config.collaboration_time)
     if sitting:
-        builder.posture(1.2, _with_seat({}, True), pelvis=SITTING["pelvis_height"])
-    actions = (_reach, _bend, _work)
+        builder.posture(1.2, with_seat({}, True), pelvis=SITTING["pelvis_height"])
+    actions = (reach_posture, bend_posture, work_posture)
     while builder.t < end - 1.0:
         action = actions[int(rng.integers(len(actions)))]
         builder.posture(float(rng.uniform(0.6, 1.0)), action(rng, sitting))
         builder.wait(float(rng.uniform(0.8, 2.0)))
-    builder.posture(0.8, _with_seat({}, sitting))
+    builder.posture(0.8, with_seat({}, sitting))
     if sitting:
         builder.posture(1.2, {}, pelvis=0.0)
     cooperation_start = builder.t
@@ -312,7 +312,7 @@ def make_human_script(config: HumanConfig, seed: int, *,
     builder.walk_to(coop_x, coop_y, speed)
     builder.turn_to(float(rng.uniform(-math.pi, math.pi)))
     while builder.t < duration - 2.0:
-        builder.posture(float(rng.uniform(0.6, 1.0)), _work(rng, False))
+        builder.posture(float(rng.uniform(0.6, 1.0)), work_posture(rng, False))
         builder.wait(float(rng.uniform(1.0, 3.0)))
     builder.wait(max(0.0, duration - builder.t))
 

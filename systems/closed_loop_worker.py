@@ -15,7 +15,8 @@ from hrsf_drake.adversary import AdversaryConfig
 from hrsf_drake.adversary_scripts import ARM_LENGTH
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.cell_model import TCP_FRAME, RobotModel
-from hrsf_drake.human_motion import JOINTS, STRIDE, TURN_RATE, _jittered, _uniform, _wrap, gait_offsets
+from hrsf_drake.human_motion import (
+    JOINTS, STRIDE, TURN_RATE, gait_offsets, jittered, uniform_in, wrap_angle)
 from hrsf_drake.mannequin import MannequinModel, body_surface_points
 from hrsf_drake.path_speed import RobotKinematics
 from hrsf_drake.robot_geometry import RobotSpheres
@@ -159,15 +160,15 @@ class ClosedLoopWorker(LeafSystem):
 
     def _initial(self, seed: int) -> np.ndarray:
         rng = np.random.default_rng(seed)
-        x, y = _jittered(rng, self._config.start, self._config.start_jitter)
-        delay = _uniform(rng, self._config.start_delay)
-        hold = _uniform(rng, self._config.hold_time)
+        x, y = jittered(rng, self._config.start, self._config.start_jitter)
+        delay = uniform_in(rng, self._config.start_delay)
+        hold = uniform_in(rng, self._config.hold_time)
         x_state = np.zeros(13)
         x_state[[_X, _Y, _DELAY, _HOLD, _SIDE]] = x, y, delay, hold, 1.0
         x_state[_YAW] = math.atan2(-y, 0.35 - x)  # towards the table
         x_state[_SETTLED] = x_state[_STILL_SINCE] = math.nan
         if self._config.kind == "lunge":  # (drawn last: the other kinds' draws stay as they were)
-            x_state[_STILL] = _uniform(rng, self._config.still_time)
+            x_state[_STILL] = uniform_in(rng, self._config.still_time)
         return x_state
 
     def joint_positions(self, x_state: np.ndarray) -> np.ndarray:
@@ -322,7 +323,7 @@ class ClosedLoopWorker(LeafSystem):
         if x[_MODE] == LUNGE and error > 0:
             wanted = config.speed  # no slowing down to stop: it brakes once past its spot
         v = x[_V] + float(np.clip(wanted - x[_V], -ACCELERATION * dt, ACCELERATION * dt))
-        x[_YAW] += float(np.clip(_wrap(heading - x[_YAW]), -TURN_RATE * dt, TURN_RATE * dt))
+        x[_YAW] += float(np.clip(wrap_angle(heading - x[_YAW]), -TURN_RATE * dt, TURN_RATE * dt))
         step = min(v * dt, distance)
         old = x[:2].copy()
         if distance > 1e-6:

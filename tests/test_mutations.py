@@ -186,3 +186,19 @@ def test_the_matrix_script_prints_a_verdict_per_mutation(tmp_path, capsys):
                            "--mutations", "limiter_bypassed", "--no_camera_scenarios",
                            "--no_progress"]) == 0
     assert len((tmp_path / "episodes.jsonl").read_text().splitlines()) == 2
+
+
+def test_episode_fingerprints_round_trip_without_pickles(tmp_path):
+    fingerprints = load_sim("episode_fingerprints")
+    prints = {"a|w|0": {"judge": {"violations": 0, "min_margin_m": 0.5}, "monitor": {"x": 1},
+                        "finished": False, "simulated_time": 2.0, "wall_time": 1.0,
+                        "logs": {"cap": (np.arange(3.0), np.ones((2, 3)))}}}
+    path = tmp_path / "prints.npz"
+    fingerprints.save(str(path), prints)
+    again = fingerprints.load(str(path))
+    assert fingerprints.compare(again, again, 1e-9) == []
+    changed = fingerprints.load(str(path))
+    changed["a|w|0"]["logs"]["cap"][1][0, 0] = 1.5
+    changed["a|w|0"]["judge"]["violations"] = 1
+    problems = fingerprints.compare(again, changed, 1e-9)
+    assert any("judge" in p for p in problems) and any("log cap differs" in p for p in problems)
