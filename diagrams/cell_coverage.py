@@ -17,7 +17,6 @@ import numpy as np
 
 from hrsf_drake import coverage
 from hrsf_drake.diagrams.ssm_terms import hull_boxes
-from hrsf_drake.safety_methods import SafetyKind, parse_method
 from hrsf_drake.scenario import Scenario
 
 
@@ -61,13 +60,7 @@ def largest_protective_distance(parts) -> float | None:
 
 def coverage_map(setup, parts) -> coverage.CoverageMap:
     """The coverage of one built approach Diagram (`HrsfScrewingDiagram`) in the study's cell."""
-    kind = parts.method.kind
-    if kind in (SafetyKind.ORACLE, SafetyKind.MODEL):
-        area = camera_area(setup)
-    elif kind is SafetyKind.SCANNER:
-        area = scanner_area(setup, parts.systems["scanner_geometry"])
-    else:
-        area = None
+    area = parts.approach.monitored_area(setup, parts)
     s_p = largest_protective_distance(parts)
     return _map(setup, parts.method.name, area, 0.0 if s_p is None else s_p)
 
@@ -111,8 +104,8 @@ def camera_presence_area(setup, approach: str, ssm_parameters) -> coverage.Monit
 def check_diagram_coverage(setup, parts) -> None:
     """Raises CoverageError where the approach's worker can reach its S_p envelope unseen (a
     warning instead with `cell.enforce_coverage: false`)."""
-    if parts.method.kind in (SafetyKind.NONE, SafetyKind.OFF):
-        return
+    if parts.approach.monitored_area(setup, parts) is None:
+        return  # no sensor: nothing to cover
     try:
         coverage.check_coverage(coverage_map(setup, parts))
     except coverage.CoverageError as e:
@@ -123,6 +116,7 @@ def check_diagram_coverage(setup, parts) -> None:
 
 def study_coverage_maps(scenario: Scenario, methods=None) -> list[coverage.CoverageMap]:
     """The maps of the camera (the HRSF oracle with the largest S_p) and the laser scanner."""
+    from hrsf_drake.diagrams.approaches import parse_method
     from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
 
     scenario = copy.deepcopy(scenario)

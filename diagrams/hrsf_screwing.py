@@ -26,37 +26,29 @@ import dataclasses
 import math
 
 import numpy as np
-from pydrake.geometry import (
-    CollisionFilterDeclaration, GeometrySet, Role, SceneGraph)
-from pydrake.math import RigidTransform
+from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, Role, SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
     ConstantVectorSource, Demultiplexer, DiscreteTimeDelay, LogVectorOutput, MatrixGain,
     VectorLogSink)
 
-from hrsf_drake.cell_model import RobotModel, make_robot_model
-from hrsf_drake.adversary import worker_count
 from hrsf_drake.adversary_scripts import worker_scripts
-from hrsf_drake.laser_scanner import (
-    bounding_radius, cell_scanner_geometry, protective_field_distance, scanner_exit_margin)
+from hrsf_drake.laser_scanner import bounding_radius
 from hrsf_drake.mutations import NO_MUTATION, Mutation
-from hrsf_drake.mannequin import (
-    MannequinModel, add_mannequin, make_mannequin_model, region_geometries, worker_model_name)
-from hrsf_drake.path_speed import PathSpeedTable, RobotKinematics, path_speed_table
-from hrsf_drake.camera_config import CameraConfig, DepthNoiseConfig
-from hrsf_drake.perception.methods import PAPER_PRESETS, MethodPreset, load_measured_presets
+from hrsf_drake.mannequin import add_mannequin, region_geometries, worker_model_name
 from hrsf_drake.physical_mannequin import PhysicalMannequin, add_physical_mannequin
-from hrsf_drake.presence import MonitoredArea, default_exit_margin
-from hrsf_drake.robot_geometry import RobotSpheres, robot_bounding_spheres
-from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
+from hrsf_drake.presence import MonitoredArea
+from hrsf_drake.safety_methods import SafetyMethod
 from hrsf_drake.scenario import Scenario
-from hrsf_drake.screwing_path import GeometricPath, ScrewingPath, plan_screwing_path
-from hrsf_drake.speed_presets import SpeedPreset, preset_by_name
-from hrsf_drake.diagrams.camera import add_camera
-from hrsf_drake.diagrams.cell_coverage import camera_presence_area, check_diagram_coverage
+from hrsf_drake.timing import Timing
+from hrsf_drake.diagrams.approach_base import Approach, ApproachInputs
+from hrsf_drake.diagrams.approach_hrsf import oracle_processing_time  # noqa: F401 (re-export)
+from hrsf_drake.diagrams.approaches import approach_of
+from hrsf_drake.diagrams.cell_coverage import check_diagram_coverage
 from hrsf_drake.diagrams.judge import add_judge_recorder
-from hrsf_drake.diagrams.perception import add_perception
+from hrsf_drake.diagrams.study_setup import (  # noqa: F401 (re-exported for the callers)
+    StudySetup, method_preset, prepare_study)
 from hrsf_drake.diagrams.workers import Workers, add_kinematic_workers
 from hrsf_drake.diagrams.robot_station import (
     JointController, RobotPlant, add_joint_controller, add_robot_plant)
@@ -64,76 +56,10 @@ from hrsf_drake.systems.contact_monitor import ContactMonitor
 from hrsf_drake.systems.protective_stop import ProtectiveStopHold
 from hrsf_drake.systems.torque_stop import ExternalTorqueStop
 from hrsf_drake.systems.human_motion import HumanMotion, mannequin_position_order
-from hrsf_drake.systems.laser_scanner import LaserScanner
-from hrsf_drake.systems.oracle_perception import CameraView, OracleErrorModel, OraclePerception
-from hrsf_drake.systems.presence_tracker import PresenceTracker
 from hrsf_drake.systems.protective_hull import ProtectiveHull
-from hrsf_drake.systems.region_swap import RegionSwap
 from hrsf_drake.systems.safety_monitor import DangerModel, SafetyMonitor
-from hrsf_drake.systems.separation_monitor import SeparationMonitor, SsmParameters
+from hrsf_drake.systems.separation_monitor import SsmParameters
 from hrsf_drake.systems.trajectory_time_scaler import TrajectoryTimeScaler
-from hrsf_drake.diagrams.ssm_terms import error_distribution, ssm_terms, uses_measured_presets
-from hrsf_drake.ssm_bounds import braking_bound
-from hrsf_drake import ssm
-from hrsf_drake.systems.velocity_limiter import VelocityLimiter
-
-
-@dataclasses.dataclass
-class StudySetup:
-    """Everything the runs of one scenario share, computed once."""
-
-    scenario: Scenario
-    path: ScrewingPath
-    geometric_path: GeometricPath
-    speed_table: PathSpeedTable
-    robot_model: RobotModel
-    spheres: RobotSpheres
-    mannequin: MannequinModel
-    preset: SpeedPreset
-    X_WC: RigidTransform
-    braking_time: float  # s, the time scaler's longest braking to the most restrictive speed
-
-    @property
-    def stopping_time(self) -> float:
-        """T_s of the whole body: configured, or the braking time when it is null (derived)."""
-        configured = self.scenario.safety.stopping_time
-        return self.braking_time if configured is None else configured
-
-
-def prepare_study(scenario: Scenario) -> StudySetup:
-    path = plan_screwing_path(scenario.path, scenario.robot)
-    geometric = path.geometric_path()
-    robot_model = make_robot_model(scenario.cell)
-    spheres = robot_bounding_spheres(robot_model.plant, robot_model.scene_graph.model_inspector(),
-                                     robot_model.model.iiwa)
-    table = path_speed_table(robot_model.plant, RobotKinematics(robot_model.plant, spheres),
-                             geometric, step=scenario.time_scaler.speed_table_step)
-    context = robot_model.plant.CreateDefaultContext()
-    X_WC = robot_model.plant.GetFrameByName("camera_mount").CalcPoseInWorld(context)
-    return StudySetup(
-        scenario=scenario, path=path, geometric_path=geometric, speed_table=table,
-        robot_model=robot_model, spheres=spheres,
-        mannequin=make_mannequin_model(worker_count(scenario.human)),
-        preset=preset_by_name(scenario.safety.speed_preset), X_WC=X_WC,
-        braking_time=braking_bound(
-            table.s, table.g, max_path_acceleration=scenario.time_scaler.max_path_acceleration,
-            period=scenario.time_scaler.period, z=preset_by_name(
-                scenario.safety.speed_preset).most_restrictive,
-            full_speed=scenario.safety.full_speed).stopping_time)
-
-
-@dataclasses.dataclass(frozen=True)
-class Timing:
-    """The latency chain of a safety approach (s), and what S_p and the monitor take from it."""
-
-    sensing_latency: float  # worst case from an event to the sensor's output
-    staleness_budget: float  # the oldest output the limiter accepts (perception only)
-    reaction_latency: float  # sensing + safety PLC (t_Adj) + sampling: the latency in S_h
-    stopping_time: float  # T_s
-
-    @property
-    def reaction_time(self) -> float:
-        return self.reaction_latency + self.stopping_time
 
 
 @dataclasses.dataclass
@@ -153,6 +79,8 @@ class HrsfScrewingDiagram:
     ssm_parameters: SsmParameters | None
     logs: dict[str, VectorLogSink]
     systems: dict[str, object]
+    approach: Approach  # the registry's entry that built the safety approach
+    seeded: list = dataclasses.field(default_factory=list)  # systems with a per-run seed
     physical: PhysicalMannequin | None = None  # the worker in the robot's plant, if physical
     workers: Workers | None = None  # the kinematic workers (None with a physical one)
 
@@ -168,9 +96,8 @@ class HrsfScrewingDiagram:
                                        duration=self.scenario.simulation.max_time)
             self.human_motion.set_script(self.human_motion.GetMyMutableContextFromRoot(context),
                                          script)
-        perception = self.systems.get("perception")
-        if isinstance(perception, OraclePerception):
-            perception.set_seed(perception.GetMyMutableContextFromRoot(context), seed)
+        for system in self.seeded:
+            system.set_seed(system.GetMyMutableContextFromRoot(context), seed)
         plant = self.robot.plant
         plant_context = plant.GetMyMutableContextFromRoot(context)
         plant.SetPositions(plant_context, self.robot.model.iiwa, home)
@@ -209,49 +136,6 @@ def _actuator_order(plant: MultibodyPlant, physical: PhysicalMannequin) -> np.nd
         P[row, i] = 1.0
         P[len(physical.joint_names) + row, n + i] = 1.0
     return P
-
-
-def method_preset(method: SafetyMethod, scenario: Scenario) -> MethodPreset:
-    """The method's preset, scaled by the scenario's latency and error factors: the measured one
-    (`models/perception/measured_presets.json`) for a network in the loop and for the oracles when
-    `perception.presets` is "measured", else the paper's."""
-    perception = scenario.perception
-    if uses_measured_presets(method, scenario):
-        preset = load_measured_presets()[method.perception]
-    else:
-        preset = PAPER_PRESETS[method.perception]
-    if perception.latency_scale == 1.0 and perception.error_scale == 1.0:
-        return preset
-    return dataclasses.replace(
-        preset, max_latency=preset.max_latency * perception.latency_scale,
-        error_bound=tuple(b * perception.error_scale for b in preset.error_bound),
-        source=f"{preset.source}, latency x{perception.latency_scale:g}, "
-               f"error x{perception.error_scale:g}")
-
-
-def oracle_processing_time(preset: MethodPreset, scenario: Scenario) -> float:
-    """The oracle's per-frame latency P chosen so that its worst case (the next frame it takes, about
-    P later, then P) plus t_Adj matches the preset's t_Lat-Max: P = (t_Lat-Max - t_Adj) / 2."""
-    return max(0.0, 0.5 * (preset.max_latency - scenario.safety.plc_delay))
-
-
-def _add_network_perception(builder: DiagramBuilder, robot: RobotPlant, method: SafetyMethod,
-                            preset: MethodPreset, scenario: Scenario):
-    """The RGB-D camera on the cell's mount and the method's trained network on its images, with
-    the known-scene filter on the robot and the cell. Returns the Perception system, the camera and
-    the worst-case sensing latency: the measured preset's t_Lat-Max without
-    t_Adj (a frame that takes longer reaches the limiter stale and gives the restrictive speed)."""
-    config = scenario.perception
-    camera = add_camera(builder, robot.plant, robot.scene_graph, CameraConfig(
-        fps=config.fps, depth_noise=DepthNoiseConfig(enabled=config.depth_noise)))
-    perception = add_perception(builder, robot.plant, camera, method.perception,
-                                latency=config.model_latency, threads=config.threads,
-                                known=(robot.model.iiwa, robot.model.cell), name="perception",
-                                stall=config.stall_window)
-    if config.model_latency is not None:
-        return perception, camera, perception.worst_case_latency()
-    return perception, camera, max(1.0 / config.fps,
-                                   preset.max_latency - scenario.safety.plc_delay)
 
 
 def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: int = 0, *,
@@ -367,108 +251,20 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         setup.robot_model, setup.spheres, margin=safety.hull_margin))
     builder.Connect(split.get_output_port(0), hull.get_input_port())
 
-    systems: dict[str, object] = {"hull": hull}
-    logs: dict[str, VectorLogSink] = {}
+    # The safety approach (diagrams/approaches.py): its blocks up to the speed cap.
+    approach = approach_of(method)
+    added = approach.add(ApproachInputs(
+        builder=builder, setup=setup, method=method, seed=seed, robot=robot, hull=hull,
+        human_position=human_position, mutation=mutation, monitored_area=monitored_area))
+    systems: dict[str, object] = {"hull": hull, **added.systems}
+    logs: dict[str, VectorLogSink] = dict(added.logs)
     log_period = scenario.simulation.log_period
-    restrictive = setup.preset.most_restrictive
     stopping = setup.stopping_time
-    ssm_parameters = None
-    if method.kind in (SafetyKind.ORACLE, SafetyKind.MODEL):
-        preset = method_preset(method, scenario)
-        if method.kind is SafetyKind.ORACLE:
-            fov = np.radians(scenario.perception.fov_deg)
-            perception = builder.AddNamedSystem("perception", OraclePerception(
-                method=method.perception, mannequin=setup.mannequin,
-                camera=CameraView(setup.X_WC, fov[0], fov[1]),
-                frame_period=1.0 / scenario.perception.fps,
-                processing_time=oracle_processing_time(preset, scenario),
-                error=OracleErrorModel(error_distribution(method, preset, scenario),
-                                       scenario.perception.dropout_probability),
-                seed=seed, surface_spacing=scenario.perception.surface_spacing,
-                stall=scenario.perception.stall_window))
-            builder.Connect(human_position, perception.GetInputPort("human_position"))
-            sensing = perception.worst_case_latency()
-        else:
-            perception, camera, sensing = _add_network_perception(builder, robot, method, preset,
-                                                                  scenario)
-            systems["camera"] = camera
-        builder.Connect(hull.GetOutputPort("hull"), perception.GetInputPort("hull"))
-        budget = sensing + period
-        timing = Timing(sensing, budget, budget + safety.plc_delay + period, stopping)
-        systems["ssm_terms"] = ssm_terms(setup, method, preset, timing)
-        ssm_parameters = systems["ssm_terms"].parameters
-        # "Nobody in view" is taken as nobody there only as the presence tracker allows.
-        if monitored_area is None:
-            monitored_area = camera_presence_area(setup, method.name, ssm_parameters)
-        exit_margin = safety.presence_exit_margin
-        if exit_margin is None:  # frames are captured every (sensing - processing) s at most
-            exit_margin = default_exit_margin(sensing - (perception.processing_time or 0.0),
-                                              preset.error_bound)
-        tracker = builder.AddNamedSystem("presence_tracker", PresenceTracker(
-            monitored_area, period=period, exit_margin=exit_margin))
-        body_points = perception.GetOutputPort("body_points")
-        if mutation.swapped_regions is not None:
-            swap = builder.AddNamedSystem("mutation_region_swap",
-                                          RegionSwap(*mutation.swapped_regions))
-            builder.Connect(body_points, swap.get_input_port())
-            body_points = swap.get_output_port()
-        builder.Connect(body_points, tracker.get_input_port())
-        if not mutation.no_person_clear:
-            body_points = tracker.GetOutputPort("body_points")
-        monitor = builder.AddNamedSystem("separation_monitor", SeparationMonitor(
-            ssm_parameters, hull_type=safety.hull, term_factors=mutation.factors))
-        builder.Connect(body_points, monitor.GetInputPort("body_points"))
-        builder.Connect(hull.GetOutputPort("hull"), monitor.GetInputPort("hull"))
-        builder.Connect(hull.GetOutputPort("capsules"), monitor.GetInputPort("capsules"))
-        limiter = builder.AddNamedSystem("velocity_limiter", VelocityLimiter(
-            setup.preset, full_speed=safety.full_speed,
-            max_age=math.inf if mutation.accept_stale else budget))
-        builder.Connect(body_points, limiter.GetInputPort("body_points"))
-        builder.Connect(monitor.GetOutputPort("violation"), limiter.GetInputPort("violation"))
-        cap_port = limiter.GetOutputPort("speed_cap")
-        systems.update(perception=perception, separation_monitor=monitor, limiter=limiter,
-                       presence_tracker=tracker)
-        for name, port in (("limiting_slot", limiter.GetOutputPort("limiting_slot")),
-                           ("presence_track", tracker.GetOutputPort("track")),
-                           ("fail_safe", limiter.GetOutputPort("fail_safe")),
-                           ("min_separation", monitor.GetOutputPort("min_separation")),
-                           ("separation", monitor.GetOutputPort("separation")),
-                           ("protective_distance", monitor.GetOutputPort("protective_distance")),
-                           *((name, monitor.GetOutputPort(name)) for name in ssm.TERM_NAMES)):
-            logs[name] = LogVectorOutput(port, builder, log_period)
-    elif method.kind is SafetyKind.SCANNER:
-        config = scenario.scanner
-        robot_reaction = safety.plc_delay + period + stopping
-        field_distance = protective_field_distance(
-            robot_reaction_time=robot_reaction, response_time=config.response_time,
-            height=setup.robot_model.plant.GetFrameByName("laser_scanner").CalcPoseInWorld(
-                setup.robot_model.plant.CreateDefaultContext()).translation()[2])
-        geometry = cell_scanner_geometry(
-            setup.robot_model, scan_angle=math.radians(config.scan_angle_deg),
-            angular_resolution=math.radians(config.angular_resolution_deg),
-            max_range=config.max_range, hazard_radius=config.hazard_radius,
-            field_distance=field_distance)
-        scanner = builder.AddNamedSystem("laser_scanner", LaserScanner(
-            geometry, setup.mannequin, scan_period=config.scan_period,
-            response_time=config.response_time, full_speed=safety.full_speed,
-            restrictive_speed=restrictive, exit_margin=scanner_exit_margin(config)))
-        builder.Connect(human_position, scanner.get_input_port())
-        cap_port = scanner.GetOutputPort("speed_cap")
-        timing = Timing(config.response_time, math.inf,
-                        config.response_time + safety.plc_delay + period, stopping)
-        systems.update(scanner=scanner, scanner_geometry=geometry)
-        logs["intrusion"] = LogVectorOutput(scanner.GetOutputPort("intrusion"), builder,
-                                            log_period)
-    else:
-        speed = safety.full_speed if method.kind is SafetyKind.OFF else restrictive
-        source = builder.AddNamedSystem("constant_speed_cap", ConstantVectorSource([speed]))
-        cap_port = source.get_output_port()
-        timing = Timing(0.0, math.inf, safety.plc_delay + period, stopping)
+    cap_port, timing, ssm_parameters = added.speed_cap, added.timing, added.ssm_parameters
 
     plc_steps = max(0, int(round(safety.plc_delay / period)) - 1)
     # A mutation's hidden delay, unknown to S_p: a fraction of t_Lat-Max plus seconds.
-    t_lat_max = preset.max_latency if ssm_parameters is not None else timing.reaction_latency
-    plc_steps += int(round(mutation.extra_latency(t_lat_max) / period))
+    plc_steps += int(round(mutation.extra_latency(added.max_latency) / period))
     if bypass_limiter or mutation.bypass_limiter:
         full = builder.AddNamedSystem("bypass_full_speed",
                                       ConstantVectorSource([safety.full_speed]))
@@ -551,7 +347,8 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         diagram=diagram, method=method, scenario=scenario, robot=robot, control=control,
         human_plant=human_plant, human_motion=human_motion, scaler=scaler,
         safety_monitor=safety_monitor, timing=timing, ssm_parameters=ssm_parameters, logs=logs,
-        systems=systems, physical=physical, workers=workers)
+        systems=systems, approach=approach, seeded=added.seeded, physical=physical,
+        workers=workers)
     # Refuse an approach whose worker can reach its S_p envelope unseen (before any simulation).
     check_diagram_coverage(setup, parts)
     return parts

@@ -12,7 +12,7 @@ from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 from hrsf_drake import iso15066
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.judge import JudgeReport, judge_run
-from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
+from hrsf_drake.safety_methods import SafetyMethod
 from hrsf_drake.scenario import Scenario
 from hrsf_drake.speed_presets import SpeedPreset
 from hrsf_drake.systems.judge_recorder import JudgeRecorder
@@ -52,16 +52,12 @@ def declared_reaction(method: SafetyMethod, scenario: Scenario) -> float:
     laser scanner's response time plus t_Adj), two safety-PLC cycles, and the robot's braking time
     from full speed, 1 / the time scaler's path acceleration bound. Read from the scenario and the
     preset tables, never from the approach's Diagram."""
-    from hrsf_drake.diagrams.hrsf_screwing import method_preset  # the preset table, not the Diagram
+    from hrsf_drake.diagrams.approaches import approach_of  # its data sheet, not its Diagram
 
     safety = scenario.safety
     braking = 1.0 / scenario.time_scaler.max_path_acceleration
     cycles = 2.0 * safety.control_period
-    if method.kind in (SafetyKind.ORACLE, SafetyKind.MODEL):
-        return method_preset(method, scenario).max_latency + cycles + braking
-    if method.kind is SafetyKind.SCANNER:
-        return scenario.scanner.response_time + safety.plc_delay + cycles + braking
-    return safety.plc_delay + cycles + braking
+    return approach_of(method).declared_sensing(method, scenario) + cycles + braking
 
 
 def judge_logged_run(logs: dict, scenario: Scenario, preset: SpeedPreset,

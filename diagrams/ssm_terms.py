@@ -27,18 +27,13 @@ from hrsf_drake.path_speed import RobotKinematics
 from hrsf_drake.perception.error_model import (
     ErrorDistribution, paper_errors, recorded_errors, target_name)
 from hrsf_drake.perception.methods import Method, MethodPreset
-from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
+from hrsf_drake.safety_methods import SafetyMethod
+from hrsf_drake.diagrams.study_setup import uses_measured_presets
 from hrsf_drake.systems.separation_monitor import (
     NUM_SLOTS, SLOT_NAMES, WHOLE_BODY, SsmParameters, region_of_slot)
 
 # Path samples (s of path) at which the hull is placed to find the farthest camera range for C.
 _HULL_SAMPLE_STEP = 0.05
-
-
-def uses_measured_presets(method: SafetyMethod, scenario) -> bool:
-    """The measured presets for a network in the loop and for the oracles with
-    `perception.presets: measured`; else the paper's."""
-    return method.kind is SafetyKind.MODEL or scenario.perception.presets == "measured"
 
 
 def error_distribution(method: SafetyMethod, preset: MethodPreset, scenario) -> ErrorDistribution:
@@ -222,7 +217,7 @@ def main(argv: list[str] | None = None) -> int:
     from hrsf_drake.config_loading import add_scenario_arguments, chosen_scenario_name
     from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
     from hrsf_drake.model_paths import models_dir
-    from hrsf_drake.safety_methods import all_method_names, parse_method
+    from hrsf_drake.diagrams.approaches import all_method_names, parse_method
     from hrsf_drake.scenario import load_scenario
 
     parser = argparse.ArgumentParser(prog="python -m hrsf_drake.ssm", description=__doc__,

@@ -1,4 +1,5 @@
-"""The safety approaches the screwing study compares, by name.
+"""The kinds of safety approach the screwing study compares (the registry of approaches, with their
+names and builders, is `diagrams/approaches.py`):
 
 - `<method>` (`body_recognition`, `body_segmentation`, `pose_estimation`,
   `body_part_segmentation`): the HRSF with the project's trained network in the loop, on the images
@@ -31,46 +32,13 @@ class SafetyKind(enum.Enum):
 
 @dataclasses.dataclass(frozen=True)
 class SafetyMethod:
-    name: str
-    kind: SafetyKind
-    perception: Method | None = None
+    """One safety approach by name: its kind (the registry's key, `diagrams/approaches.py`), the
+    perception method it stands for (HRSF approaches) and its title in tables."""
 
-    @property
-    def title(self) -> str:
-        if self.kind is SafetyKind.ORACLE:
-            return f"{self.perception.title} (oracle)"
-        if self.kind is SafetyKind.MODEL:
-            return f"{self.perception.title} (network)"
-        return {SafetyKind.SCANNER: "Laser Scanner",
-                SafetyKind.NONE: "No Additional Safety System",
-                SafetyKind.OFF: "Safety Logic Off (full speed)"}[self.kind]
+    name: str
+    kind: SafetyKind | str
+    perception: Method | None = None
+    title: str = ""
 
 
 ORACLE_PREFIX = "oracle_"
-
-
-DEFAULT_METHODS = tuple(f"{ORACLE_PREFIX}{m.value}" for m in Method) + (
-    SafetyKind.SCANNER.value, SafetyKind.NONE.value)
-
-
-# The trained networks in the loop (slower: every frame is rendered and inferred).
-MODEL_METHODS = tuple(m.value for m in Method)
-
-
-def all_method_names() -> tuple[str, ...]:
-    return DEFAULT_METHODS + MODEL_METHODS + (SafetyKind.OFF.value,)
-
-
-def parse_method(name: str) -> SafetyMethod:
-    if name.startswith(ORACLE_PREFIX):
-        try:
-            return SafetyMethod(name, SafetyKind.ORACLE,
-                                Method.parse(name.removeprefix(ORACLE_PREFIX)))
-        except ValueError:
-            pass
-    if name in MODEL_METHODS:
-        return SafetyMethod(name, SafetyKind.MODEL, Method.parse(name))
-    for kind in (SafetyKind.SCANNER, SafetyKind.NONE, SafetyKind.OFF):
-        if name == kind.value:
-            return SafetyMethod(name, kind)
-    raise ValueError(f"unknown safety method {name!r}; expected one of {list(all_method_names())}")

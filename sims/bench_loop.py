@@ -26,7 +26,7 @@ from hrsf_drake.diagrams.hrsf_screwing import prepare_study
 from hrsf_drake.diagrams.nominal_screwing import simulate_nominal
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
-from hrsf_drake.safety_methods import parse_method
+from hrsf_drake.diagrams.approaches import parse_method
 from hrsf_drake.scenario import Scenario, load_scenario
 from hrsf_drake.systems.protective_hull import ProtectiveHull
 from hrsf_drake.systems.separation_monitor import NUM_SLOTS, SeparationMonitor, SsmParameters

@@ -24,7 +24,7 @@ from hrsf_drake.diagrams.adversarial_episodes import EpisodeTask, episode_setup
 from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
 from hrsf_drake.mutations import NO_MUTATION
-from hrsf_drake.safety_methods import parse_method
+from hrsf_drake.diagrams.approaches import parse_method
 
 WORKERS = ("walk_at_tool", "hand_thrust", "stand_outside_step_in", "two_workers_in_line")
 APPROACHES = ("oracle_body_part_segmentation", "oracle_pose_estimation", "laser_scanner")
@@ -92,9 +92,10 @@ def main(argv=None) -> int:
     parser.add_argument("--compare")
     parser.add_argument("--atol", type=float, default=1e-9)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--approaches", nargs="+", default=list(APPROACHES))
     args = parser.parse_args(argv)
     prints = {}
-    for approach, worker in itertools.product(APPROACHES, WORKERS):
+    for approach, worker in itertools.product(args.approaches, WORKERS):
         key = f"{approach}|{worker}|{args.seed}"
         prints[key] = fingerprint(approach, worker, args.seed)
         print(f"{key}: {prints[key]['wall_time']:.2f} s wall, judge {prints[key]['judge']}", flush=True)

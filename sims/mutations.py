@@ -35,7 +35,8 @@ from hrsf_drake.diagrams.adversarial_episodes import (
     DEFAULT_BASE_SCENARIO, SCRIPTED, EpisodeTask, episode_name, run_episodes)
 from hrsf_drake.iso13855 import WALKING_SPEED
 from hrsf_drake.mutations import MUTATIONS, NO_MUTATION, swap_size
-from hrsf_drake.safety_methods import DEFAULT_METHODS, ORACLE_PREFIX
+from hrsf_drake.diagrams.approaches import DEFAULT_METHODS
+from hrsf_drake.safety_methods import ORACLE_PREFIX
 
 SCENARIO_FILE = Path(__file__).resolve().parent / "scenarios.yaml"
 DEFAULT_OUT = Path("out") / "mutations"

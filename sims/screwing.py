@@ -41,8 +41,8 @@ from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepa
 from hrsf_drake.diagrams.judge import judge_totals
 from hrsf_drake.diagrams.screwing_runs import (
     ScrewingRun, limiting_region_name, phase_name, simulate_screwing)
-from hrsf_drake.safety_methods import (
-    DEFAULT_METHODS, SafetyKind, SafetyMethod, all_method_names, parse_method)
+from hrsf_drake.diagrams.approaches import DEFAULT_METHODS, all_method_names, parse_method
+from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
 from hrsf_drake.scenario import Scenario, load_scenario
 from hrsf_drake.screwing_path import PathPlanningError
 

@@ -6,7 +6,7 @@ import pytest
 from conftest import ROOT
 from hrsf_drake.diagrams.hrsf_screwing import prepare_study
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
-from hrsf_drake.safety_methods import parse_method
+from hrsf_drake.diagrams.approaches import parse_method
 from hrsf_drake.scenario import load_scenario
 
 

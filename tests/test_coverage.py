@@ -154,7 +154,7 @@ def test_every_named_scenario_is_covered(name):
 
 def test_the_blind_spot_scenario_is_refused_by_the_study():
     from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
-    from hrsf_drake.safety_methods import parse_method
+    from hrsf_drake.diagrams.approaches import parse_method
     setup = prepare_study(load_scenario(filename=SCENARIOS, scenario_name="quick",
                                         scenario_text=BLIND_SPOT))
     for name in ("oracle_body_part_segmentation", "oracle_pose_estimation", "laser_scanner"):

@@ -324,7 +324,7 @@ def test_the_judge_flags_a_bypassed_limiter_and_not_the_system():
     from conftest import ROOT
     from hrsf_drake.diagrams.hrsf_screwing import prepare_study
     from hrsf_drake.diagrams.screwing_runs import simulate_screwing
-    from hrsf_drake.safety_methods import parse_method
+    from hrsf_drake.diagrams.approaches import parse_method
     from hrsf_drake.scenario import load_scenario
 
     # The quick scenario with a worker who starts beside the engine block, walks in at 1.6 m/s

@@ -18,7 +18,7 @@ from hrsf_drake.diagrams.adversarial_episodes import EpisodeTask, run_episodes
 from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
 from hrsf_drake.mutations import MUTATIONS, NO_MUTATION, Mutation, mutation_by_name, swap_size
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
-from hrsf_drake.safety_methods import parse_method
+from hrsf_drake.diagrams.approaches import parse_method
 from hrsf_drake.scenario import load_scenario
 from hrsf_drake.ssm import TERM_NAMES
 from hrsf_drake.systems.region_swap import swap_regions

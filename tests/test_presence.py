@@ -16,7 +16,7 @@ from hrsf_drake.diagrams.screwing_runs import simulate_screwing
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
 from hrsf_drake.presence import (
     Track, camera_view_area, default_exit_margin, rectangle_area, track_presence)
-from hrsf_drake.safety_methods import parse_method
+from hrsf_drake.diagrams.approaches import parse_method
 from hrsf_drake.scenario import load_scenario
 from hrsf_drake.speed_presets import paper_preset
 from hrsf_drake.systems.presence_tracker import TRACK_NAMES, PresenceTracker

@@ -71,7 +71,7 @@ def test_every_named_scenario_simulates():
     import yaml
     from hrsf_drake.diagrams.hrsf_screwing import prepare_study
     from hrsf_drake.diagrams.screwing_runs import simulate_screwing
-    from hrsf_drake.safety_methods import parse_method
+    from hrsf_drake.diagrams.approaches import parse_method
     for name in yaml.safe_load(SCENARIO_FILE.read_text()):
         scenario = load_scenario(filename=SCENARIO_FILE, scenario_name=name,
                                  scenario_text="{simulation: {max_time: 1.0}}")

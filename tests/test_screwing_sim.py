@@ -14,7 +14,7 @@ from conftest import ROOT, load_sim
 from hrsf_drake.diagrams.hrsf_screwing import prepare_study
 from hrsf_drake.diagrams.nominal_screwing import simulate_nominal
 from hrsf_drake.metrics import measure_cycle_time
-from hrsf_drake.safety_methods import DEFAULT_METHODS
+from hrsf_drake.diagrams.approaches import DEFAULT_METHODS
 from hrsf_drake.scenario import load_scenario
 
 SCENARIOS = ROOT / "sims" / "scenarios.yaml"

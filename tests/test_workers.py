@@ -26,7 +26,7 @@ from hrsf_drake.human_motion import JOINTS
 from hrsf_drake.mannequin import body_surface_points, make_mannequin_model, pose_vector
 from hrsf_drake.path_speed import RobotKinematics
 from hrsf_drake.perception.types import PerceptionStatus
-from hrsf_drake.safety_methods import parse_method
+from hrsf_drake.diagrams.approaches import parse_method
 from hrsf_drake.scenario import load_scenario
 from hrsf_drake.systems.closed_loop_worker import ClosedLoopWorker
 from hrsf_drake.systems.human_motion import mannequin_position_order

@@ -1,0 +1,90 @@
+"""What every run of one scenario shares (the path, its speed table, the models, the speed preset),
+computed once, and each perception method's preset as the scenario scales it."""
+
+from __future__ import annotations
+
+import dataclasses
+
+from pydrake.math import RigidTransform
+
+from hrsf_drake.adversary import worker_count
+from hrsf_drake.cell_model import RobotModel, make_robot_model
+from hrsf_drake.mannequin import MannequinModel, make_mannequin_model
+from hrsf_drake.path_speed import PathSpeedTable, RobotKinematics, path_speed_table
+from hrsf_drake.perception.methods import PAPER_PRESETS, MethodPreset, load_measured_presets
+from hrsf_drake.robot_geometry import RobotSpheres, robot_bounding_spheres
+from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
+from hrsf_drake.scenario import Scenario
+from hrsf_drake.screwing_path import GeometricPath, ScrewingPath, plan_screwing_path
+from hrsf_drake.speed_presets import SpeedPreset, preset_by_name
+from hrsf_drake.ssm_bounds import braking_bound
+
+
+def uses_measured_presets(method: SafetyMethod, scenario) -> bool:
+    """The measured presets for a network in the loop and for the oracles with
+    `perception.presets: measured`; else the paper's."""
+    return method.kind is SafetyKind.MODEL or scenario.perception.presets == "measured"
+
+
+@dataclasses.dataclass
+class StudySetup:
+    """Everything the runs of one scenario share, computed once."""
+
+    scenario: Scenario
+    path: ScrewingPath
+    geometric_path: GeometricPath
+    speed_table: PathSpeedTable
+    robot_model: RobotModel
+    spheres: RobotSpheres
+    mannequin: MannequinModel
+    preset: SpeedPreset
+    X_WC: RigidTransform
+    braking_time: float  # s, the time scaler's longest braking to the most restrictive speed
+
+    @property
+    def stopping_time(self) -> float:
+        """T_s of the whole body: configured, or the braking time when it is null (derived)."""
+        configured = self.scenario.safety.stopping_time
+        return self.braking_time if configured is None else configured
+
+
+def prepare_study(scenario: Scenario) -> StudySetup:
+    path = plan_screwing_path(scenario.path, scenario.robot)
+    geometric = path.geometric_path()
+    robot_model = make_robot_model(scenario.cell)
+    spheres = robot_bounding_spheres(robot_model.plant, robot_model.scene_graph.model_inspector(),
+                                     robot_model.model.iiwa)
+    table = path_speed_table(robot_model.plant, RobotKinematics(robot_model.plant, spheres),
+                             geometric, step=scenario.time_scaler.speed_table_step)
+    context = robot_model.plant.CreateDefaultContext()
+    X_WC = robot_model.plant.GetFrameByName("camera_mount").CalcPoseInWorld(context)
+    return StudySetup(
+        scenario=scenario, path=path, geometric_path=geometric, speed_table=table,
+        robot_model=robot_model, spheres=spheres,
+        mannequin=make_mannequin_model(worker_count(scenario.human)),
+        preset=preset_by_name(scenario.safety.speed_preset), X_WC=X_WC,
+        braking_time=braking_bound(
+            table.s, table.g, max_path_acceleration=scenario.time_scaler.max_path_acceleration,
+            period=scenario.time_scaler.period, z=preset_by_name(
+                scenario.safety.speed_preset).most_restrictive,
+            full_speed=scenario.safety.full_speed).stopping_time)
+
+
+def method_preset(method: SafetyMethod, scenario: Scenario) -> MethodPreset:
+    """The method's preset, scaled by the scenario's latency and error factors: the measured one
+    (`models/perception/measured_presets.json`) for a network in the loop and for the oracles when
+    `perception.presets` is "measured", else the paper's."""
+    perception = scenario.perception
+    if uses_measured_presets(method, scenario):
+        preset = load_measured_presets()[method.perception]
+    else:
+        preset = PAPER_PRESETS[method.perception]
+    if perception.latency_scale == 1.0 and perception.error_scale == 1.0:
+        return preset
+    return dataclasses.replace(
+        preset, max_latency=preset.max_latency * perception.latency_scale,
+        error_bound=tuple(b * perception.error_scale for b in preset.error_bound),
+        source=f"{preset.source}, latency x{perception.latency_scale:g}, "
+               f"error x{perception.error_scale:g}")
+
+
