@@ -23,6 +23,7 @@ import json
 import math
 import sys
 
+from hrsf_drake import robot_data
 from hrsf_drake.body_regions import BodyRegion
 
 R = BodyRegion
@@ -254,6 +255,12 @@ class PflRobot:
         return robot_effective_mass(self.moving_mass, self.payload)
 
 
+def iiwa_pfl_robot(contact_area: float = REFERENCE_CONTACT_AREA) -> PflRobot:
+    """The authored iiwa with its screwdriver, as PFL sees it (m_R = M/2 + m_L)."""
+    return PflRobot(moving_mass=robot_data.iiwa_moving_mass(), payload=robot_data.iiwa_payload(),
+                    contact_area=contact_area)
+
+
 @dataclasses.dataclass(frozen=True)
 class SpeedLimit:
     """The largest relative speed at which a contact with a region stays within Table A.2."""
@@ -358,10 +365,7 @@ def format_region_table(robot: PflRobot) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    # The default robot is the authored iiwa 7 R800 with its screwdriver (models/iiwa7/iiwa7.urdf).
-    from hrsf_drake.robot_data import iiwa_pfl_robot
-
-    default = iiwa_pfl_robot()
+    default = iiwa_pfl_robot()  # the authored iiwa 7 R800 with its screwdriver (models/iiwa7/iiwa7.urdf)
     parser = argparse.ArgumentParser(
         prog="python -m hrsf_drake.iso15066",
         description="ISO/TS 15066 body regions with the allowed PFL speeds for a robot.")

@@ -14,7 +14,6 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 from hrsf_drake import model_paths
-from hrsf_drake.iso15066 import PflRobot
 
 # The links that move (link 0 is the fixed base) and the tool that is the payload.
 IIWA_MOVING_LINKS = tuple(f"iiwa_link_{i}" for i in range(1, 8))
@@ -79,8 +78,3 @@ def iiwa_payload() -> float:
     """m_L: the screwdriver's mass (kg)."""
     return iiwa_link_masses()[IIWA_TOOL_LINK]
 
-
-def iiwa_pfl_robot(contact_area: float = 1.0) -> PflRobot:
-    """The authored iiwa with its screwdriver, as PFL sees it (m_R = M/2 + m_L)."""
-    return PflRobot(moving_mass=iiwa_moving_mass(), payload=iiwa_payload(),
-                    contact_area=contact_area)

@@ -113,8 +113,7 @@ def iso_preset(robot: iso15066.PflRobot | None = None,
                contact: iso15066.Contact = iso15066.Contact.QUASI_STATIC) -> SpeedPreset:
     """The ISO/TS 15066 formula speeds for `robot` (default: the authored iiwa with its tool)."""
     if robot is None:
-        from hrsf_drake.robot_data import iiwa_pfl_robot
-        robot = iiwa_pfl_robot()
+        robot = iso15066.iiwa_pfl_robot()
     speeds = {r: iso15066.allowed_speed(robot, r, contact).speed for r in BodyRegion}
     return SpeedPreset(
         name="iso", speeds=speeds,

@@ -57,8 +57,7 @@ from hrsf_drake.contact_study import (
 from hrsf_drake.contact_run_log import RunLog
 from hrsf_drake.diagrams.contact_experiment import (
     ContactExperimentDiagram, approach_distance, build_contact_experiment, prepare_run)
-from hrsf_drake.iso15066 import Contact
-from hrsf_drake.robot_data import iiwa_pfl_robot
+from hrsf_drake.iso15066 import Contact, iiwa_pfl_robot
 from hrsf_drake.screwing_path import PathPlanningError
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -10,8 +10,7 @@ from conftest import ROOT, load_sim
 from hrsf_drake import iso_speed_gate, speed_presets
 from hrsf_drake.body_regions import BodyRegion as R
 from hrsf_drake.contact_study import load_contact_study
-from hrsf_drake.iso15066 import Contact
-from hrsf_drake.robot_data import iiwa_pfl_robot
+from hrsf_drake.iso15066 import Contact, iiwa_pfl_robot
 
 SCRIPT = ROOT / "sims" / "contact_forces.py"
 

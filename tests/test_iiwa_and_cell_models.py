@@ -9,7 +9,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 
-from hrsf_drake import cell_model, model_paths, robot_data
+from hrsf_drake import cell_model, iso15066, model_paths, robot_data
 from hrsf_drake.body_regions import ROBOT_LABEL_LIMIT
 
 # Reference table 4.2: position limit (deg), max speed (deg/s), max torque (Nm) per axis, iiwa 7.
@@ -88,7 +88,7 @@ def test_masses_and_the_stated_moving_mass(iiwa_plant):
     assert robot_data.iiwa_moving_mass() == pytest.approx(sum(masses))
     assert robot_data.iiwa_moving_mass() == pytest.approx(15.2233)
     assert robot_data.iiwa_payload() == plant.GetBodyByName("tool").default_mass() == 1.0
-    robot = robot_data.iiwa_pfl_robot()
+    robot = iso15066.iiwa_pfl_robot()
     assert robot.effective_mass == pytest.approx(15.2233 / 2 + 1.0)
     # The URDF states the same numbers in its header.
     text = model_paths.resolve_url(model_paths.IIWA_URL).read_text()

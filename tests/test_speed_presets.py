@@ -4,7 +4,7 @@ import pytest
 
 from hrsf_drake import iso15066, speed_presets
 from hrsf_drake.body_regions import BodyRegion as R
-from hrsf_drake.robot_data import iiwa_pfl_robot
+from hrsf_drake.iso15066 import iiwa_pfl_robot
 
 
 def test_paper_preset_is_the_papers_table():
