@@ -17,11 +17,11 @@ import math
 import time
 
 from hrsf_drake.adversary import DEFAULT_WORKERS_FILE, load_worker, with_worker
+from hrsf_drake.body_slots import NUM_SLOTS, region_of_slot
 from hrsf_drake.mutations import NO_MUTATION, mutation_by_name
 from hrsf_drake.safety_methods import parse_method
 from hrsf_drake.scenario import load_scenario
 from hrsf_drake.ssm import TERM_NAMES
-from hrsf_drake.systems.separation_monitor import NUM_SLOTS, region_of_slot
 from hrsf_drake.diagrams.hrsf_screwing import (
     StudySetup, build_hrsf_screwing_diagram, method_preset, prepare_study)
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing

@@ -10,13 +10,13 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.body_slots import SLOT_NAMES
 from hrsf_drake.judge import JudgeReport
 from hrsf_drake.human_motion import PHASES
 from hrsf_drake.metrics import CycleTime, measure_cycle_time
 from hrsf_drake.mutations import Mutation
 from hrsf_drake.safety_methods import SafetyMethod
 from hrsf_drake.systems.safety_monitor import MonitorState
-from hrsf_drake.systems.separation_monitor import SLOT_NAMES
 from hrsf_drake.diagrams.judge import declared_reaction, judge_logged_run
 from hrsf_drake.diagrams.ssm_terms import limiting_slot_terms
 from hrsf_drake.diagrams.hrsf_screwing import (

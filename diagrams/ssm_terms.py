@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from hrsf_drake import iso13855, ssm, ssm_bounds
+from hrsf_drake.body_slots import NUM_SLOTS, SLOT_NAMES, WHOLE_BODY, region_of_slot
 from hrsf_drake.camera_config import CameraConfig, CameraIntrinsics
 from hrsf_drake.hull import cuboid_from_spheres
 from hrsf_drake.keypoint_radius import keypoint_radii
@@ -28,8 +29,7 @@ from hrsf_drake.perception.error_model import (
     ErrorDistribution, paper_errors, recorded_errors, target_name)
 from hrsf_drake.perception.methods import Method, MethodPreset
 from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
-from hrsf_drake.systems.separation_monitor import (
-    NUM_SLOTS, SLOT_NAMES, WHOLE_BODY, SsmParameters, region_of_slot)
+from hrsf_drake.systems.separation_monitor import SsmParameters
 
 # Path samples (s of path) at which the hull is placed to find the farthest camera range for C.
 _HULL_SAMPLE_STEP = 0.05

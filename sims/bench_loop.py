@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.body_slots import NUM_SLOTS
 from hrsf_drake.diagrams.hrsf_screwing import prepare_study
 from hrsf_drake.diagrams.nominal_screwing import simulate_nominal
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
@@ -29,7 +30,7 @@ from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionS
 from hrsf_drake.safety_methods import parse_method
 from hrsf_drake.scenario import Scenario, load_scenario
 from hrsf_drake.systems.protective_hull import ProtectiveHull
-from hrsf_drake.systems.separation_monitor import NUM_SLOTS, SeparationMonitor, SsmParameters
+from hrsf_drake.systems.separation_monitor import SeparationMonitor, SsmParameters
 from hrsf_drake.systems.velocity_limiter import VelocityLimiter
 
 SCENARIO_FILE = Path(__file__).resolve().parent / "scenarios.yaml"

@@ -11,23 +11,10 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from hrsf_drake import hull as hull_math
 from hrsf_drake import iso13855, ssm
-from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.body_slots import NUM_SLOTS, slot_of
 
-# Output slots: the twelve regions in BodyRegion order, then the whole body.
-REGIONS = tuple(BodyRegion)
-WHOLE_BODY = len(REGIONS)
-NUM_SLOTS = WHOLE_BODY + 1
-SLOT_NAMES = tuple(r.value for r in REGIONS) + ("whole_body",)
 # The term ports' names and S_p.
 TERMS = ssm.TERM_NAMES + ("s_p",)
-
-
-def slot_of(region: BodyRegion | None) -> int:
-    return WHOLE_BODY if region is None else REGIONS.index(region)
-
-
-def region_of_slot(slot: int) -> BodyRegion | None:
-    return None if slot == WHOLE_BODY else REGIONS[slot]
 
 
 def _per_slot(name: str, value) -> tuple[float, ...]:
@@ -102,7 +89,7 @@ class SeparationMonitor(LeafSystem):
         - min_separation
 
     Vector outputs have one entry per slot: the twelve body regions (BodyRegion order), then the
-    whole body (`SLOT_NAMES`).
+    whole body (`hrsf_drake.body_slots`).
     - ``body_points`` (abstract): the perception's `PerceptionOutput` (or None).
     - ``hull`` (6): the protective cuboid; ``capsules`` (abstract): the per-link capsules. Which one
       is used is `hull_type`; the other input may stay unconnected.

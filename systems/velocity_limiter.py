@@ -9,9 +9,9 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
+from hrsf_drake.body_slots import NUM_SLOTS, region_of_slot
 from hrsf_drake.perception.types import PerceptionStatus
 from hrsf_drake.speed_presets import SpeedPreset
-from hrsf_drake.systems.separation_monitor import NUM_SLOTS, region_of_slot
 
 # `limiting_slot` values besides a slot index.
 NO_LIMIT = -1

@@ -15,12 +15,12 @@ from conftest import ROOT, load_sim
 from hrsf_drake.diagrams.hrsf_screwing import (
     build_hrsf_screwing_diagram, method_preset, prepare_study)
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.body_slots import slot_of
 from hrsf_drake.perception.error_model import recorded_errors
 from hrsf_drake.perception.methods import PAPER_PRESETS, Method, load_measured_presets
 from hrsf_drake.safety_methods import SafetyKind, parse_method
 from hrsf_drake.scenario import load_scenario
 from hrsf_drake.systems.perception import Perception
-from hrsf_drake.systems.separation_monitor import slot_of
 from hrsf_drake.systems.velocity_limiter import FailSafe
 
 SCENARIOS = ROOT / "sims" / "scenarios.yaml"

@@ -11,6 +11,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.analysis import Simulator
 
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.body_slots import NUM_SLOTS, slot_of
 from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
@@ -20,8 +21,7 @@ from hrsf_drake.safety_methods import parse_method
 from hrsf_drake.scenario import load_scenario
 from hrsf_drake.speed_presets import paper_preset
 from hrsf_drake.systems.presence_tracker import TRACK_NAMES, PresenceTracker
-from hrsf_drake.systems.separation_monitor import (
-    NUM_SLOTS, SeparationMonitor, SsmParameters, slot_of)
+from hrsf_drake.systems.separation_monitor import SeparationMonitor, SsmParameters
 from hrsf_drake.systems.velocity_limiter import FailSafe, VelocityLimiter
 
 ROOT = Path(__file__).resolve().parents[1]

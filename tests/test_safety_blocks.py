@@ -13,6 +13,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Ze
 from hrsf_drake import hull as hull_math
 from hrsf_drake import ssm
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.body_slots import NUM_SLOTS, WHOLE_BODY, slot_of
 from hrsf_drake.cell_model import make_robot_model
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
 from hrsf_drake.robot_geometry import robot_bounding_spheres
@@ -21,8 +22,7 @@ from hrsf_drake.surface_points import surface_points
 from hrsf_drake.presence import rectangle_area
 from hrsf_drake.systems.presence_tracker import PresenceTracker
 from hrsf_drake.systems.protective_hull import ProtectiveHull
-from hrsf_drake.systems.separation_monitor import (
-    NUM_SLOTS, WHOLE_BODY, SeparationMonitor, SsmParameters, slot_of)
+from hrsf_drake.systems.separation_monitor import SeparationMonitor, SsmParameters
 from hrsf_drake.systems.velocity_limiter import FAIL_SAFE, NO_LIMIT, FailSafe, VelocityLimiter
 
 HOME = np.array([-0.8, 0.3, 0.0, -1.4, 0.0, 1.4, 0.0])

@@ -15,8 +15,8 @@ from hrsf_drake.perception.error_model import paper_errors
 from hrsf_drake.perception.methods import PAPER_PRESETS, Method
 from hrsf_drake.safety_methods import parse_method
 from hrsf_drake.scenario import load_scenario
-from hrsf_drake.systems.separation_monitor import NUM_SLOTS, WHOLE_BODY, slot_of
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.body_slots import NUM_SLOTS, WHOLE_BODY, slot_of
 
 
 @pytest.fixture(scope="module")
