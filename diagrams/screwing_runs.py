@@ -10,7 +10,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from hrsf_drake.body_regions import BodyRegion
-from hrsf_drake.body_slots import SLOT_NAMES
+from hrsf_drake.body_slots import FAIL_SAFE, NO_LIMIT, SLOT_NAMES
 from hrsf_drake.judge import JudgeReport
 from hrsf_drake.human_motion import PHASES
 from hrsf_drake.metrics import CycleTime, measure_cycle_time
@@ -73,7 +73,7 @@ class ScrewingRun:
         columns["robot_speed"] = column("robot_speed")
         columns["path_s"] = column("path_state", 0)
         columns["path_sdot"] = column("path_state", 1)
-        columns["limiting_slot"] = column("limiting_slot", default=-1)
+        columns["limiting_slot"] = column("limiting_slot", default=NO_LIMIT)
         columns["fail_safe"] = column("fail_safe", default=0)
         columns["phase"] = column("phase")
         # The six S_p terms and S_p of the limiting (or closest) slot.
@@ -82,9 +82,9 @@ class ScrewingRun:
 
 
 def limiting_region_name(slot: float) -> str:
-    if not math.isfinite(slot) or slot == -1:
+    if not math.isfinite(slot) or slot == NO_LIMIT:
         return "none"
-    if slot == -2:
+    if slot == FAIL_SAFE:
         return "fail_safe"
     return SLOT_NAMES[int(slot)]
 

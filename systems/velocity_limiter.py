@@ -9,13 +9,9 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from hrsf_drake.body_slots import NUM_SLOTS, region_of_slot
+from hrsf_drake.body_slots import FAIL_SAFE, NO_LIMIT, NUM_SLOTS, region_of_slot
 from hrsf_drake.perception.types import PerceptionStatus
 from hrsf_drake.speed_presets import SpeedPreset
-
-# `limiting_slot` values besides a slot index.
-NO_LIMIT = -1
-FAIL_SAFE = -2
 
 
 class FailSafe(enum.IntEnum):
@@ -48,7 +44,8 @@ class VelocityLimiter(LeafSystem):
     - ``speed_cap`` (1): the cap (m/s): `full_speed` when no slot violates its S_p, else the smallest
       z_dot_max of the preset among the violating slots (a whole-body slot counts as the preset's
       most restrictive speed).
-    - ``limiting_slot`` (1): the slot that sets the cap, -1 for none (full speed), -2 fail-safe.
+    - ``limiting_slot`` (1): the slot that sets the cap, `NO_LIMIT` (-1) for none (full speed),
+      `FAIL_SAFE` (-2) fail-safe (both in `hrsf_drake.body_slots`).
     - ``fail_safe`` (1): a `FailSafe` code.
 
     Fails safe: no output yet, an output older than `max_age` (its latency budget, s), a PERSON_LOST

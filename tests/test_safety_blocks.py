@@ -13,7 +13,7 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Ze
 from hrsf_drake import hull as hull_math
 from hrsf_drake import ssm
 from hrsf_drake.body_regions import BodyRegion
-from hrsf_drake.body_slots import NUM_SLOTS, WHOLE_BODY, slot_of
+from hrsf_drake.body_slots import FAIL_SAFE, NO_LIMIT, NUM_SLOTS, WHOLE_BODY, slot_of
 from hrsf_drake.cell_model import make_robot_model
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
 from hrsf_drake.robot_geometry import robot_bounding_spheres
@@ -23,7 +23,7 @@ from hrsf_drake.presence import rectangle_area
 from hrsf_drake.systems.presence_tracker import PresenceTracker
 from hrsf_drake.systems.protective_hull import ProtectiveHull
 from hrsf_drake.systems.separation_monitor import SeparationMonitor, SsmParameters
-from hrsf_drake.systems.velocity_limiter import FAIL_SAFE, NO_LIMIT, FailSafe, VelocityLimiter
+from hrsf_drake.systems.velocity_limiter import FailSafe, VelocityLimiter
 
 HOME = np.array([-0.8, 0.3, 0.0, -1.4, 0.0, 1.4, 0.0])
 PARAMETERS = SsmParameters(latency=0.812, stopping_time=0.0, robot_latency=0.003,

@@ -16,7 +16,7 @@ from hrsf_drake.perception.methods import PAPER_PRESETS, Method
 from hrsf_drake.safety_methods import parse_method
 from hrsf_drake.scenario import load_scenario
 from hrsf_drake.body_regions import BodyRegion
-from hrsf_drake.body_slots import NUM_SLOTS, WHOLE_BODY, slot_of
+from hrsf_drake.body_slots import NO_LIMIT, NUM_SLOTS, WHOLE_BODY, slot_of
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +71,7 @@ def test_limiting_slot_terms_pick_the_limiting_or_closest_slot():
     separation[2, 1] = 0.5
     separation[4, 2] = 0.7
     logs = {"separation": (t, separation),
-            "limiting_slot": (t, np.array([[-1.0, -1.0, 6.0]]))}
+            "limiting_slot": (t, np.array([[NO_LIMIT, NO_LIMIT, 6.0]]))}
     for k, name in enumerate(("s_h", "s_r", "s_s", "c", "z_d", "z_r")):
         logs[name] = (t, np.arange(NUM_SLOTS, dtype=float)[:, None] * np.ones((1, 3)) + k)
     columns = limiting_slot_terms(logs, t)
