@@ -35,6 +35,7 @@ from hrsf_drake.diagrams.robot_station import (
     JointController, RobotPlant, add_joint_controller, add_robot_plant)
 from hrsf_drake.iso15066 import Contact
 from hrsf_drake.line_path import LinePath, TrapezoidProfile
+from hrsf_drake.scene_geometry import instance_geometries
 from hrsf_drake.systems.contact_monitor import ContactMonitor
 from hrsf_drake.systems.path_motion import StoppablePathMotion
 from hrsf_drake.systems.torque_stop import ExternalTorqueStop
@@ -99,8 +100,7 @@ def build_contact_experiment(config: ContactStudyConfig, path: LinePath, *, regi
     cx.exclude_collisions(plant, scene_graph, [specimen_body], cell_bodies)
     # Only the probe touches the specimen (the rest of the arm and tool is far behind it).
     inspector = scene_graph.model_inspector()
-    robot_geometries = [g for body in robot_bodies for g in inspector.GetGeometries(
-        plant.GetBodyFrameIdOrThrow(body.index()), Role.kProximity)]
+    robot_geometries = instance_geometries(plant, inspector, iiwa, Role.kProximity)
     scene_graph.collision_filter_manager().Apply(CollisionFilterDeclaration().ExcludeBetween(
         GeometrySet([g for g in robot_geometries if g != probe_id]),
         GeometrySet(specimen.geometry_id)))

@@ -51,6 +51,7 @@ from hrsf_drake.presence import MonitoredArea, default_exit_margin
 from hrsf_drake.robot_geometry import RobotSpheres, robot_bounding_spheres
 from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
 from hrsf_drake.scenario import Scenario
+from hrsf_drake.scene_geometry import instance_geometries
 from hrsf_drake.screwing_path import GeometricPath, ScrewingPath, plan_screwing_path
 from hrsf_drake.speed_presets import SpeedPreset, preset_by_name
 from hrsf_drake.diagrams.camera import add_camera
@@ -184,11 +185,7 @@ def _human_geometry_filter(scene_graph: SceneGraph, human_plant: MultibodyPlant,
     """The kinematic worker is seen by cameras and monitors but never touches the robot plant's
     contact solver: its geometry is filtered against everything."""
     inspector = scene_graph.model_inspector()
-    human_ids = []
-    for body_index in human_plant.GetBodyIndices(instance):
-        frame_id = human_plant.GetBodyFrameIdIfExists(body_index)
-        if frame_id is not None:
-            human_ids += inspector.GetGeometries(frame_id, Role.kProximity)
+    human_ids = instance_geometries(human_plant, inspector, instance, Role.kProximity)
     everything = GeometrySet(inspector.GetAllGeometryIds())
     scene_graph.collision_filter_manager().Apply(
         CollisionFilterDeclaration().ExcludeBetween(GeometrySet(human_ids), everything)
@@ -490,11 +487,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
                          distance_far=danger_terms.terms(math.inf).total,
                          reaction_time=timing.reaction_time)
     inspector = scene_graph.model_inspector()
-    robot_ids = []
-    for body_index in robot.plant.GetBodyIndices(robot.model.iiwa):
-        frame_id = robot.plant.GetBodyFrameIdIfExists(body_index)
-        if frame_id is not None:
-            robot_ids += inspector.GetGeometries(frame_id, Role.kProximity)
+    robot_ids = instance_geometries(robot.plant, inspector, robot.model.iiwa, Role.kProximity)
     human_regions = {g: r for h in (humans if physical is None else [human])
                      for g, r in region_geometries(human_plant, inspector, h,
                                                    Role.kProximity).items()}

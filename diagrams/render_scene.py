@@ -36,6 +36,7 @@ from hrsf_drake.cell_model import add_robot_and_cell
 from hrsf_drake.perception import ground_truth
 from hrsf_drake.perception import scene_sampling as sampling
 from hrsf_drake.perception.scene_sampling import Environment, SceneSample
+from hrsf_drake.scene_geometry import instance_geometries
 from hrsf_drake.diagrams.camera import Camera, add_camera
 
 # Where the mannequin waits when nobody is in view: behind the camera, outside its view.
@@ -102,11 +103,8 @@ class RenderScene:
         self.X_WC = plant.GetFrameByName(config.frame).CalcPoseInWorld(self.plant_context)
         inspector = scene_graph.model_inspector()
         self._part_geometries: dict[str, list] = {}
-        for body_index in plant.GetBodyIndices(self.worker):
-            frame_id = plant.GetBodyFrameIdOrThrow(body_index)
-            for g in inspector.GetGeometries(frame_id, Role.kPerception):
-                self._part_geometries.setdefault(inspector.GetName(g).rsplit("::", 1)[-1],
-                                                 []).append(g)
+        for g in instance_geometries(plant, inspector, self.worker, Role.kPerception):
+            self._part_geometries.setdefault(inspector.GetName(g).rsplit("::", 1)[-1], []).append(g)
         self._floor = [g for g in inspector.GetGeometries(
             plant.GetBodyFrameIdOrThrow(plant.GetBodyByName("cell").index()), Role.kPerception)
             if inspector.GetName(g).endswith("floor")]

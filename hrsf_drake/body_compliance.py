@@ -56,6 +56,7 @@ from pydrake.multibody.tree import ModelInstanceIndex
 
 from hrsf_drake import iso15066
 from hrsf_drake.body_regions import BodyRegion, region_of_geometry
+from hrsf_drake.scene_geometry import instance_geometries
 
 # Point stiffness of the robot's geometries (N/m): with the human side solved for, the pair is k;
 # against an unsolved partner (the cell) it is effectively rigid.
@@ -228,13 +229,6 @@ def robot_proximity_properties(shape) -> ProximityProperties:
     return _add_common(properties, point_stiffness=ROBOT_POINT_STIFFNESS, friction=ROBOT_FRICTION)
 
 
-def _instance_geometries(plant, inspector, instance: ModelInstanceIndex) -> list[GeometryId]:
-    ids = []
-    for body_index in plant.GetBodyIndices(instance):
-        ids += inspector.GetGeometries(plant.GetBodyFrameIdOrThrow(body_index), Role.kProximity)
-    return ids
-
-
 def set_region_compliance(plant, scene_graph, instance: ModelInstanceIndex, *,
                           contact_area_cm2: float = iso15066.REFERENCE_CONTACT_AREA,
                           resolution_hint: float = COMPLIANT_RESOLUTION_HINT
@@ -250,7 +244,7 @@ def set_region_compliance(plant, scene_graph, instance: ModelInstanceIndex, *,
         raise RuntimeError("set_region_compliance() must be called before plant.Finalize()")
     inspector = scene_graph.model_inspector()
     result = {}
-    for geometry_id in _instance_geometries(plant, inspector, instance):
+    for geometry_id in instance_geometries(plant, inspector, instance, Role.kProximity):
         name = inspector.GetName(geometry_id)
         region = region_of_geometry(name)
         if region is None:
@@ -271,7 +265,7 @@ def set_robot_contact_properties(plant, scene_graph, instance: ModelInstanceInde
     if plant.is_finalized():
         raise RuntimeError("set_robot_contact_properties() must be called before plant.Finalize()")
     inspector = scene_graph.model_inspector()
-    ids = _instance_geometries(plant, inspector, instance)
+    ids = instance_geometries(plant, inspector, instance, Role.kProximity)
     for geometry_id in ids:
         scene_graph.AssignRole(plant.get_source_id(), geometry_id,
                                robot_proximity_properties(inspector.GetShape(geometry_id)),

@@ -52,6 +52,7 @@ from pydrake.multibody.tree import (
 from hrsf_drake import body_compliance, cell_model, iso15066, model_paths
 from hrsf_drake.body_regions import BodyRegion, MANNEQUIN_PARTS
 from hrsf_drake.iso15066 import Contact
+from hrsf_drake.scene_geometry import instance_geometries
 
 R = BodyRegion
 
@@ -89,11 +90,9 @@ def _mannequin_shapes() -> dict[str, object]:
     (instance,) = parser.AddModels(url=model_paths.MANNEQUIN_URL)
     inspector = scene_graph.model_inspector()
     shapes = {}
-    for body_index in plant.GetBodyIndices(instance):
-        for geometry_id in inspector.GetGeometries(plant.GetBodyFrameIdOrThrow(body_index),
-                                                   Role.kProximity):
-            shapes[inspector.GetName(geometry_id).rsplit("::", 1)[-1]] = (
-                inspector.GetShape(geometry_id).Clone())
+    for geometry_id in instance_geometries(plant, inspector, instance, Role.kProximity):
+        shapes[inspector.GetName(geometry_id).rsplit("::", 1)[-1]] = (
+            inspector.GetShape(geometry_id).Clone())
     return shapes
 
 

@@ -20,6 +20,7 @@ from pydrake.geometry import Role
 
 from hrsf_drake.body_regions import BodyRegion, keypoint_frame_name, keypoints_of, region_of_geometry
 from hrsf_drake.mannequin import MannequinModel, sitting_pose, standing_pose
+from hrsf_drake.scene_geometry import body_geometries
 from hrsf_drake.surface_points import surface_points
 
 
@@ -28,11 +29,8 @@ def keypoint_radii(mannequin: MannequinModel, spacing: float = 0.01) -> dict[Bod
     plant, instance = mannequin.plant, mannequin.instance
     inspector = mannequin.scene_graph.model_inspector()
     parts = []  # (body, points in the body frame, region)
-    for body_index in plant.GetBodyIndices(instance):
-        frame_id = plant.GetBodyFrameIdIfExists(body_index)
-        if frame_id is None:
-            continue
-        for geometry_id in inspector.GetGeometries(frame_id, Role.kProximity):
+    for body_index, geometry_ids in body_geometries(plant, inspector, instance, Role.kProximity):
+        for geometry_id in geometry_ids:
             region = region_of_geometry(inspector.GetName(geometry_id))
             local = surface_points(inspector.GetShape(geometry_id), spacing)
             parts.append((plant.get_body(body_index),

@@ -27,6 +27,7 @@ import numpy as np
 from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Role, Sphere
 
 from hrsf_drake import iso13855, raycast
+from hrsf_drake.scene_geometry import body_geometries
 
 # SICK's general supplement Z_G for laser scanners (S3000/S300 operating instructions, S-M).
 SICK_GENERAL_SUPPLEMENT = 0.1
@@ -156,12 +157,10 @@ def cell_scanner_geometry(robot_model, *, scan_angle: float, angular_resolution:
     field = field_extent(origin, directions, base, hazard_radius + field_distance, max_range)
     inspector = robot_model.scene_graph.model_inspector()
     static = []
-    for body_index in plant.GetBodyIndices(robot_model.model.cell):
-        frame_id = plant.GetBodyFrameIdIfExists(body_index)
-        if frame_id is None:
-            continue
+    for body_index, geometry_ids in body_geometries(plant, inspector, robot_model.model.cell,
+                                                    Role.kProximity):
         X_WB = plant.EvalBodyPoseInWorld(context, plant.get_body(body_index))
-        for geometry_id in inspector.GetGeometries(frame_id, Role.kProximity):
+        for geometry_id in geometry_ids:
             static.append((inspector.GetShape(geometry_id),
                            X_WB.multiply(inspector.GetPoseInFrame(geometry_id))))
     return ScannerGeometry(origin_W=origin, directions_W=directions, field=field,

@@ -43,6 +43,7 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from hrsf_drake import model_paths
 from hrsf_drake.cell_model import standalone_plant
 from hrsf_drake.body_regions import BodyRegion, region_of_geometry
+from hrsf_drake.scene_geometry import body_geometries, instance_geometries
 from hrsf_drake.surface_points import surface_points
 
 MODEL_NAME = "mannequin"
@@ -128,15 +129,13 @@ def add_mannequin(plant, scene_graph=None, *, model_name: str = MODEL_NAME) -> M
 def _label_perception_geometries(plant, scene_graph, instance: ModelInstanceIndex) -> None:
     inspector = scene_graph.model_inspector()
     source_id = plant.get_source_id()
-    for body_index in plant.GetBodyIndices(instance):
-        frame_id = plant.GetBodyFrameIdOrThrow(body_index)
-        for geometry_id in inspector.GetGeometries(frame_id, Role.kPerception):
-            region = _region_or_throw(inspector, geometry_id)
-            properties = PerceptionProperties(inspector.GetPerceptionProperties(geometry_id))
-            properties.UpdateProperty("label", "id", RenderLabel(region.label))
-            # SceneGraph cannot kReplace perception properties: remove the role, assign anew.
-            scene_graph.RemoveRole(source_id, geometry_id, Role.kPerception)
-            scene_graph.AssignRole(source_id, geometry_id, properties, RoleAssign.kNew)
+    for geometry_id in instance_geometries(plant, inspector, instance, Role.kPerception):
+        region = _region_or_throw(inspector, geometry_id)
+        properties = PerceptionProperties(inspector.GetPerceptionProperties(geometry_id))
+        properties.UpdateProperty("label", "id", RenderLabel(region.label))
+        # SceneGraph cannot kReplace perception properties: remove the role, assign anew.
+        scene_graph.RemoveRole(source_id, geometry_id, Role.kPerception)
+        scene_graph.AssignRole(source_id, geometry_id, properties, RoleAssign.kNew)
 
 
 def _region_or_throw(inspector, geometry_id: GeometryId) -> BodyRegion:
@@ -193,12 +192,8 @@ def region_geometries(plant, scene_graph_inspector, model_instance: ModelInstanc
     Raises:
         ValueError: if such a geometry's name is not a part of `MANNEQUIN_PARTS`.
     """
-    result: dict[GeometryId, BodyRegion] = {}
-    for body_index in plant.GetBodyIndices(model_instance):
-        frame_id = plant.GetBodyFrameIdOrThrow(body_index)
-        for geometry_id in scene_graph_inspector.GetGeometries(frame_id, role):
-            result[geometry_id] = _region_or_throw(scene_graph_inspector, geometry_id)
-    return result
+    return {geometry_id: _region_or_throw(scene_graph_inspector, geometry_id)
+            for geometry_id in instance_geometries(plant, scene_graph_inspector, model_instance, role)}
 
 
 def pose_vector(plant, model_instance: ModelInstanceIndex, **joint_angles: float) -> np.ndarray:
@@ -248,11 +243,9 @@ def body_surface_points(plant, scene_graph_inspector, model_instance: ModelInsta
     """Points on the surface of every proximity geometry of `model_instance`, `spacing` m apart:
     per geometry (body index, the points in the body's frame (K x 3), its body region)."""
     result = []
-    for body_index in plant.GetBodyIndices(model_instance):
-        frame_id = plant.GetBodyFrameIdIfExists(body_index)
-        if frame_id is None:
-            continue
-        for geometry_id in scene_graph_inspector.GetGeometries(frame_id, Role.kProximity):
+    for body_index, geometry_ids in body_geometries(plant, scene_graph_inspector, model_instance,
+                                                    Role.kProximity):
+        for geometry_id in geometry_ids:
             region = _region_or_throw(scene_graph_inspector, geometry_id)
             local = surface_points(scene_graph_inspector.GetShape(geometry_id), spacing)
             X_BG = scene_graph_inspector.GetPoseInFrame(geometry_id)

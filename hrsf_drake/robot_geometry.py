@@ -23,6 +23,8 @@ import numpy as np
 from pydrake.geometry import Box, Capsule, Cylinder, Ellipsoid, Role, Sphere
 from pydrake.math import RigidTransform
 
+from hrsf_drake.scene_geometry import body_geometries
+
 
 @dataclasses.dataclass(frozen=True, eq=False)
 class RobotSpheres:
@@ -99,11 +101,7 @@ def shape_spheres(shape, X_BG: RigidTransform) -> list[tuple[np.ndarray, float]]
 def robot_bounding_spheres(plant, inspector, model_instance) -> RobotSpheres:
     """The bounding spheres of every proximity geometry on the bodies of `model_instance`."""
     body_indices, body_names, sphere_body, centers, radii = [], [], [], [], []
-    for body_index in plant.GetBodyIndices(model_instance):
-        frame_id = plant.GetBodyFrameIdIfExists(body_index)
-        if frame_id is None:
-            continue
-        geometries = inspector.GetGeometries(frame_id, Role.kProximity)
+    for body_index, geometries in body_geometries(plant, inspector, model_instance, Role.kProximity):
         if not geometries:
             continue
         b = len(body_indices)

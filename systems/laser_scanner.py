@@ -9,6 +9,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hrsf_drake.laser_scanner import ScannerGeometry, intrusions, nearest_hits
 from hrsf_drake.mannequin import MannequinModel
+from hrsf_drake.scene_geometry import body_geometries
 from hrsf_drake.systems.plant_context_cache import declare_positions_cache
 
 
@@ -65,13 +66,12 @@ class LaserScanner(LeafSystem):
         inspector = mannequin.scene_graph.model_inspector()
         self._shapes = []  # (body index, shape, X_BG)
         instances = mannequin.instances  # every worker's shapes
-        for body_index in (b for i in instances for b in self._plant.GetBodyIndices(i)):
-            frame_id = self._plant.GetBodyFrameIdIfExists(body_index)
-            if frame_id is None:
-                continue
-            for geometry_id in inspector.GetGeometries(frame_id, Role.kProximity):
-                self._shapes.append((int(body_index), inspector.GetShape(geometry_id),
-                                     inspector.GetPoseInFrame(geometry_id)))
+        for instance in instances:
+            for body_index, geometry_ids in body_geometries(self._plant, inspector, instance,
+                                                            Role.kProximity):
+                self._shapes += [(int(body_index), inspector.GetShape(geometry_id),
+                                  inspector.GetPoseInFrame(geometry_id))
+                                 for geometry_id in geometry_ids]
         n = sum(self._plant.num_positions(i) for i in instances)
         self._q_port = self.DeclareVectorInputPort("human_position", n)
         self._plant_context = declare_positions_cache(self, self._plant, instances,

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from pydrake.geometry import Role
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
@@ -11,6 +12,7 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 
 from hrsf_drake import cell_model, iso15066, model_paths, robot_data
 from hrsf_drake.body_regions import ROBOT_LABEL_LIMIT
+from hrsf_drake.scene_geometry import body_geometries, instance_geometries
 
 # Reference table 4.2: position limit (deg), max speed (deg/s), max torque (Nm) per axis, iiwa 7.
 REFERENCE_LIMITS = [(170, 98, 176), (120, 98, 176), (170, 100, 110), (120, 130, 110),
@@ -143,3 +145,17 @@ def test_robot_self_collisions_are_filtered():
         names = {plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name()
                  for g in (pair.id_A, pair.id_B)}
         assert not names <= iiwa_bodies, names
+
+
+def test_instance_geometries_are_the_instances_geometries_body_by_body():
+    model = cell_model.make_robot_model()
+    plant, inspector = model.plant, model.scene_graph.model_inspector()
+    for instance in (model.model.iiwa, model.model.cell):
+        per_body = body_geometries(plant, inspector, instance, Role.kProximity)
+        assert [b for b, _ in per_body] == list(plant.GetBodyIndices(instance))
+        ids = instance_geometries(plant, inspector, instance, Role.kProximity)
+        assert ids == [g for _, geometry_ids in per_body for g in geometry_ids] and ids
+        expected = {g for g in inspector.GetAllGeometryIds(Role.kProximity)
+                    if plant.GetBodyFromFrameId(inspector.GetFrameId(g)).model_instance() == instance}
+        assert set(ids) == expected and len(ids) == len(expected)
+    assert instance_geometries(plant, inspector, model.model.iiwa, Role.kPerception)

@@ -211,6 +211,7 @@ def _scene(robot_q, human_q, duration):
     from hrsf_drake.laser_scanner import bounding_radius
     from hrsf_drake.mannequin import add_mannequin, region_geometries
     from hrsf_drake.robot_geometry import robot_bounding_spheres
+    from hrsf_drake.scene_geometry import instance_geometries
     from hrsf_drake.systems.judge_recorder import JudgeRecorder
 
     builder = DiagramBuilder()
@@ -236,9 +237,7 @@ def _scene(robot_q, human_q, duration):
                         scene_graph.get_source_pose_port(plant.get_source_id()))
         sources.append(source)
     inspector = scene_graph.model_inspector()
-    robot_ids = [g for b in robot_plant.GetBodyIndices(cell.iiwa)
-                 for g in inspector.GetGeometries(robot_plant.GetBodyFrameIdOrThrow(b),
-                                                  Role.kProximity)]
+    robot_ids = instance_geometries(robot_plant, inspector, cell.iiwa, Role.kProximity)
     human_regions = region_geometries(human_plant, inspector, human)
     radii = {g: bounding_radius(inspector.GetShape(g)) for g in robot_ids + list(human_regions)}
     robot_model = make_robot_model()

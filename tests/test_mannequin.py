@@ -34,6 +34,7 @@ from hrsf_drake.body_regions import (
     keypoint_frame_name,
     region_of_label,
 )
+from hrsf_drake.scene_geometry import instance_geometries
 
 GENERATOR = Path(__file__).resolve().parents[1] / "models" / "mannequin" / "make_mannequin.py"
 RENDERER = "vtk"
@@ -77,11 +78,9 @@ class Scene:
     def geometries(self, role):
         """Part name -> list of GeometryIds with `role`, over the mannequin's bodies."""
         result = {}
-        for body_index in self.plant.GetBodyIndices(self.instance):
-            frame_id = self.plant.GetBodyFrameIdOrThrow(body_index)
-            for geometry_id in self.inspector.GetGeometries(frame_id, role):
-                part = self.inspector.GetName(geometry_id).rsplit("::", 1)[-1]
-                result.setdefault(part, []).append(geometry_id)
+        for geometry_id in instance_geometries(self.plant, self.inspector, self.instance, role):
+            part = self.inspector.GetName(geometry_id).rsplit("::", 1)[-1]
+            result.setdefault(part, []).append(geometry_id)
         return result
 
     def z_range(self, query, geometry_id):

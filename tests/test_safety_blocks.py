@@ -17,6 +17,7 @@ from hrsf_drake.body_slots import FAIL_SAFE, NO_LIMIT, NUM_SLOTS, WHOLE_BODY, sl
 from hrsf_drake.cell_model import make_robot_model
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
 from hrsf_drake.robot_geometry import robot_bounding_spheres
+from hrsf_drake.scene_geometry import body_geometries
 from hrsf_drake.speed_presets import paper_preset
 from hrsf_drake.surface_points import surface_points
 from hrsf_drake.presence import rectangle_area
@@ -46,10 +47,10 @@ def _robot_surface(model, q):
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, model.model.iiwa, q)
     points = []
-    for body_index in plant.GetBodyIndices(model.model.iiwa):
-        frame_id = plant.GetBodyFrameIdIfExists(body_index)
+    for body_index, geometry_ids in body_geometries(plant, inspector, model.model.iiwa,
+                                                    Role.kProximity):
         X_WB = plant.EvalBodyPoseInWorld(context, plant.get_body(body_index))
-        for g in inspector.GetGeometries(frame_id, Role.kProximity):
+        for g in geometry_ids:
             X_WG = X_WB.multiply(inspector.GetPoseInFrame(g))
             points.append(X_WG.multiply(surface_points(inspector.GetShape(g), 0.01).T).T)
     return np.vstack(points)

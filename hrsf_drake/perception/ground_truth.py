@@ -26,6 +26,7 @@ from hrsf_drake.body_regions import HUMAN_LABEL_BASE, keypoint_frame_name
 from hrsf_drake.camera_config import CameraIntrinsics
 from hrsf_drake.perception import extraction
 from hrsf_drake.perception.extraction import KEYPOINT_NAMES, NUM_PART_CLASSES, REGIONS
+from hrsf_drake.scene_geometry import instance_geometries
 
 # A keypoint is hidden when the depth image at its pixel is nearer than its own depth by more than
 # this (m): the joint centres lie inside the body, up to about a torso's half-depth behind the
@@ -82,17 +83,13 @@ def robot_hull_cuboid(plant, query_object, instance, margin: float = 0.0) -> np.
     inspector = query_object.inspector()
     corners = []
     signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
-    for body_index in plant.GetBodyIndices(instance):
-        frame_id = plant.GetBodyFrameIdIfExists(body_index)
-        if frame_id is None:
+    for geometry_id in instance_geometries(plant, inspector, instance, Role.kProximity):
+        obb = query_object.ComputeObbInWorld(geometry_id)
+        if obb is None:
             continue
-        for geometry_id in inspector.GetGeometries(frame_id, Role.kProximity):
-            obb = query_object.ComputeObbInWorld(geometry_id)
-            if obb is None:
-                continue
-            X = obb.pose()
-            local = signs * obb.half_width()
-            corners.append(local @ X.rotation().matrix().T + X.translation())
+        X = obb.pose()
+        local = signs * obb.half_width()
+        corners.append(local @ X.rotation().matrix().T + X.translation())
     if not corners:
         raise ValueError("the robot has no collision geometry to bound")
     return hull_math.cuboid_from_spheres(np.vstack(corners), np.zeros(8 * len(corners)), margin)
