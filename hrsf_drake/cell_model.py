@@ -21,7 +21,6 @@ from hrsf_drake.cell_config import CellConfig, GuardConfig
 
 IIWA_BASE_FRAME = "iiwa_link_0"
 TCP_FRAME = "tcp"
-FLANGE_FRAME = "iiwa_flange"
 
 
 @dataclasses.dataclass(frozen=True)

@@ -12,8 +12,6 @@ from hrsf_drake.path_speed import RobotKinematics
 from hrsf_drake.robot_geometry import RobotSpheres
 from hrsf_drake.systems.plant_context_cache import declare_positions_cache
 
-HULL_TYPES = ("cuboid", "capsules")
-
 
 class ProtectiveHull(LeafSystem):
     """The protective hull around every robot link and the tool.

@@ -25,7 +25,6 @@ from hrsf_drake.body_regions import MANNEQUIN_PARTS
 POSE_CLASSES = ("standing", "sitting", "reaching", "walking", "bending")
 POSE_CATEGORY = {"standing": "standing", "sitting": "sitting", "reaching": "dynamic",
                  "walking": "dynamic", "bending": "dynamic"}
-CATEGORIES = ("standing", "sitting", "dynamic")
 
 # Where the worker may not stand: the table's footprint (cell.urdf: x -0.30..1.00, y -0.50..0.50)
 # grown by a body's half-depth.

@@ -104,9 +104,3 @@ class PerceptionOutput:
             if point.capture_time != self.capture_time:
                 return "a point's capture time differs from its frame's"
         return None
-
-
-def failed_output(method: str, capture_time: float, release_time: float,
-                  message: str) -> PerceptionOutput:
-    return PerceptionOutput(method=method, capture_time=capture_time, release_time=release_time,
-                            status=PerceptionStatus.FAILED, message=message)

@@ -155,7 +155,3 @@ def _json_default(value):
 
 def file_size_mb(path: Path) -> float:
     return Path(path).stat().st_size / 2 ** 20
-
-
-def as_float_list(values) -> list[float]:
-    return [float(v) for v in np.asarray(values, dtype=float).ravel()]
