@@ -1,5 +1,6 @@
 """Coverage of the cell: what each sensor monitors, what the guards close, and where the worker can
-get to unseen (issue 9 item 1, static half).
+get to unseen (the static half of coverage: the cell's geometry, before any frame; the per-frame
+half, a tracked person who vanishes, is `hrsf_drake.presence`).
 
 On a floor grid (`FloorGrid`, the scenario's `cell.grid_*`):
 - a grid cell is *monitored* by a sensor where its column from the floor to `COLUMN_HEIGHT` (2 m,

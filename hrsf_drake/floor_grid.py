@@ -14,8 +14,8 @@ import numpy as np
 COLUMN_HEIGHT = 2.0  # m, the column above a floor cell that must lie in view
 COLUMN_SAMPLES = 9  # heights sampled along the column
 # The D435i's usable depth range for the camera's coverage (m): Intel's datasheet gives an ideal
-# range of 0.3-3 m and a maximum range of about 10 m; 0.5-8 m keeps clear of both ends (the team's
-# choice, DESIGN_issue9.md "Coverage").
+# range of 0.3-3 m and a maximum range of about 10 m; 0.5-8 m keeps clear of both ends (a design
+# choice, not a datasheet value).
 CAMERA_DEPTH_RANGE = (0.5, 8.0)
 
 

@@ -1,7 +1,7 @@
 """The compliant mannequin inside the robot's MultibodyPlant, so that the robot can touch it.
 
 A mannequin in a separate plant (for rendering) cannot push back on the robot. For contact in the
-loop (issue 5, item 5), `add_physical_mannequin` puts the mannequin into the robot's own plant,
+loop (PFL contact in the screwing study), `add_physical_mannequin` puts the mannequin into the robot's own plant,
 with each body region compliant as in `body_compliance` (Table A.3's k; hydroelastic against the
 robot's rigid hydroelastic geometries), and drives every mannequin joint with a PD-controlled
 joint actuator (`JointActuator.set_controller_gains`, implicit in SAP) that tracks the plant's

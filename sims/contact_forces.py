@@ -1,4 +1,4 @@
-"""Contact forces against velocity: the power-and-force-limiting threshold checks (issue 5).
+"""Contact forces against velocity: the power-and-force-limiting threshold checks.
 
 The paper's two contact experiments (its figure "force_determination"), simulated on the project's
 iiwa plant for every ISO/TS 15066 body region at a sweep of Cartesian speeds, repeated, with the

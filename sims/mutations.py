@@ -1,4 +1,4 @@
-"""Can the safety evidence fail? The adversarial matrix and the judge's mutation matrix (issue 9, item 5).
+"""Can the safety evidence fail? The adversarial matrix and the judge's mutation matrix.
 
 1. Baseline: every approach (the four oracles, the laser scanner, no safety) against every worker of the
    adversarial library (`sims/workers.yaml`) for `--seeds` seeds each, judged by the approach-independent

@@ -1,4 +1,5 @@
-# The adversarial workers (issue 9, item 4): one file for the Safety matrix and the Campaigns.
+# The adversarial workers: one library for the adversarial matrix (sims/mutations.py) and for
+# `sims/screwing.py --worker NAME`.
 # Each entry is an AdversaryConfig (hrsf_drake/adversary.py: kinds, actions, every field's meaning);
 # every random choice (start, target and timing jitter, postures) is drawn from the episode's seed.
 #   python sims/screwing.py --scenario_name quick --worker walk_at_tool --methods oracle_pose_estimation

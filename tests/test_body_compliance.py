@@ -1,5 +1,5 @@
 """Compliant body regions (hrsf_drake.body_compliance): the calibration to Table A.3's k, and the
-ISO energy model of an impact (issue 5, "Done when")."""
+ISO energy model of an impact (the peak force F = v sqrt(mu k) of a contact at speed v)."""
 
 
 import numpy as np
