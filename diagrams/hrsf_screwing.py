@@ -41,6 +41,7 @@ from hrsf_drake.physical_mannequin import PhysicalMannequin, add_physical_manneq
 from hrsf_drake.presence import MonitoredArea
 from hrsf_drake.safety_methods import SafetyMethod
 from hrsf_drake.scenario import Scenario
+from hrsf_drake.scene_geometry import instance_geometries
 from hrsf_drake.timing import Timing
 from hrsf_drake.diagrams.approach_base import Approach, ApproachInputs
 from hrsf_drake.diagrams.approach_hrsf import oracle_processing_time  # noqa: F401 (re-export)
@@ -111,11 +112,7 @@ def _human_geometry_filter(scene_graph: SceneGraph, human_plant: MultibodyPlant,
     """The kinematic worker is seen by cameras and monitors but never touches the robot plant's
     contact solver: its geometry is filtered against everything."""
     inspector = scene_graph.model_inspector()
-    human_ids = []
-    for body_index in human_plant.GetBodyIndices(instance):
-        frame_id = human_plant.GetBodyFrameIdIfExists(body_index)
-        if frame_id is not None:
-            human_ids += inspector.GetGeometries(frame_id, Role.kProximity)
+    human_ids = instance_geometries(human_plant, inspector, instance, Role.kProximity)
     everything = GeometrySet(inspector.GetAllGeometryIds())
     scene_graph.collision_filter_manager().Apply(
         CollisionFilterDeclaration().ExcludeBetween(GeometrySet(human_ids), everything)
@@ -286,11 +283,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
                          distance_far=danger_terms.terms(math.inf).total,
                          reaction_time=timing.reaction_time)
     inspector = scene_graph.model_inspector()
-    robot_ids = []
-    for body_index in robot.plant.GetBodyIndices(robot.model.iiwa):
-        frame_id = robot.plant.GetBodyFrameIdIfExists(body_index)
-        if frame_id is not None:
-            robot_ids += inspector.GetGeometries(frame_id, Role.kProximity)
+    robot_ids = instance_geometries(robot.plant, inspector, robot.model.iiwa, Role.kProximity)
     human_regions = {g: r for h in (humans if physical is None else [human])
                      for g, r in region_geometries(human_plant, inspector, h,
                                                    Role.kProximity).items()}

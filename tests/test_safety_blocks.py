@@ -13,17 +13,18 @@ from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, Ze
 from hrsf_drake import hull as hull_math
 from hrsf_drake import ssm
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.body_slots import FAIL_SAFE, NO_LIMIT, NUM_SLOTS, WHOLE_BODY, slot_of
 from hrsf_drake.cell_model import make_robot_model
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
 from hrsf_drake.robot_geometry import robot_bounding_spheres
+from hrsf_drake.scene_geometry import body_geometries
 from hrsf_drake.speed_presets import paper_preset
 from hrsf_drake.surface_points import surface_points
 from hrsf_drake.presence import rectangle_area
 from hrsf_drake.systems.presence_tracker import PresenceTracker
 from hrsf_drake.systems.protective_hull import ProtectiveHull
-from hrsf_drake.systems.separation_monitor import (
-    NUM_SLOTS, WHOLE_BODY, SeparationMonitor, SsmParameters, slot_of)
-from hrsf_drake.systems.velocity_limiter import FAIL_SAFE, NO_LIMIT, FailSafe, VelocityLimiter
+from hrsf_drake.systems.separation_monitor import SeparationMonitor, SsmParameters
+from hrsf_drake.systems.velocity_limiter import FailSafe, VelocityLimiter
 
 HOME = np.array([-0.8, 0.3, 0.0, -1.4, 0.0, 1.4, 0.0])
 PARAMETERS = SsmParameters(latency=0.812, stopping_time=0.0, robot_latency=0.003,
@@ -46,10 +47,10 @@ def _robot_surface(model, q):
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, model.model.iiwa, q)
     points = []
-    for body_index in plant.GetBodyIndices(model.model.iiwa):
-        frame_id = plant.GetBodyFrameIdIfExists(body_index)
+    for body_index, geometry_ids in body_geometries(plant, inspector, model.model.iiwa,
+                                                    Role.kProximity):
         X_WB = plant.EvalBodyPoseInWorld(context, plant.get_body(body_index))
-        for g in inspector.GetGeometries(frame_id, Role.kProximity):
+        for g in geometry_ids:
             X_WG = X_WB.multiply(inspector.GetPoseInFrame(g))
             points.append(X_WG.multiply(surface_points(inspector.GetShape(g), 0.01).T).T)
     return np.vstack(points)
