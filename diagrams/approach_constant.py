@@ -7,13 +7,11 @@
 
 from __future__ import annotations
 
-import math
-
 from pydrake.systems.primitives import ConstantVectorSource
 
 from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
 from hrsf_drake.diagrams.approach_base import Approach, ApproachInputs, ApproachParts
-from hrsf_drake.timing import Timing
+from hrsf_drake.timing import sensor_timing
 
 
 class _ConstantCap(Approach):
@@ -29,8 +27,9 @@ class _ConstantCap(Approach):
         source = inputs.builder.AddNamedSystem("constant_speed_cap",
                                                ConstantVectorSource([self.speed(inputs)]))
         safety = inputs.scenario.safety
-        timing = Timing(0.0, math.inf, safety.plc_delay + safety.control_period,
-                        inputs.setup.stopping_time)
+        timing = sensor_timing(0.0, plc_delay=safety.plc_delay,
+                               control_period=safety.control_period,
+                               stopping_time=inputs.setup.stopping_time)
         return ApproachParts(speed_cap=source.get_output_port(), timing=timing,
                              max_latency=timing.reaction_latency)
 

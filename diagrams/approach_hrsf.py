@@ -34,13 +34,7 @@ from hrsf_drake.systems.presence_tracker import PresenceTracker
 from hrsf_drake.systems.region_swap import RegionSwap
 from hrsf_drake.systems.separation_monitor import SeparationMonitor
 from hrsf_drake.systems.velocity_limiter import VelocityLimiter
-from hrsf_drake.timing import Timing
-
-
-def oracle_processing_time(preset: MethodPreset, scenario: Scenario) -> float:
-    """The oracle's per-frame latency P chosen so that its worst case (the next frame it takes, about
-    P later, then P) plus t_Adj matches the preset's t_Lat-Max: P = (t_Lat-Max - t_Adj) / 2."""
-    return max(0.0, 0.5 * (preset.max_latency - scenario.safety.plc_delay))
+from hrsf_drake.timing import network_sensing, oracle_processing_time, perception_timing
 
 
 def _add_oracle_perception(inputs: ApproachInputs, preset: MethodPreset):
@@ -51,7 +45,7 @@ def _add_oracle_perception(inputs: ApproachInputs, preset: MethodPreset):
         method=inputs.method.perception, mannequin=setup.mannequin,
         camera=CameraView(setup.X_WC, fov[0], fov[1]),
         frame_period=1.0 / scenario.perception.fps,
-        processing_time=oracle_processing_time(preset, scenario),
+        processing_time=oracle_processing_time(preset.max_latency, scenario.safety.plc_delay),
         error=OracleErrorModel(error_distribution(inputs.method, preset, scenario),
                                scenario.perception.dropout_probability),
         seed=inputs.seed, surface_spacing=scenario.perception.surface_spacing,
@@ -75,8 +69,9 @@ def _add_network_perception(builder: DiagramBuilder, robot: RobotPlant, method: 
                                 stall=config.stall_window)
     if config.model_latency is not None:
         return perception, camera, perception.worst_case_latency()
-    return perception, camera, max(1.0 / config.fps,
-                                   preset.max_latency - scenario.safety.plc_delay)
+    return perception, camera, network_sensing(preset.max_latency,
+                                               plc_delay=scenario.safety.plc_delay,
+                                               frame_period=1.0 / config.fps)
 
 
 def add_hrsf_chain(inputs: ApproachInputs, perception, sensing: float,
@@ -88,8 +83,8 @@ def add_hrsf_chain(inputs: ApproachInputs, perception, sensing: float,
     period = safety.control_period
     hull = inputs.hull
     builder.Connect(hull.GetOutputPort("hull"), perception.GetInputPort("hull"))
-    budget = sensing + period
-    timing = Timing(sensing, budget, budget + safety.plc_delay + period, setup.stopping_time)
+    timing = perception_timing(sensing, plc_delay=safety.plc_delay, control_period=period,
+                               stopping_time=setup.stopping_time)
     terms = ssm_terms(setup, method, preset, timing)
     ssm_parameters = terms.parameters
     # "Nobody in view" is taken as nobody there only as the presence tracker allows.
@@ -118,7 +113,7 @@ def add_hrsf_chain(inputs: ApproachInputs, perception, sensing: float,
     builder.Connect(hull.GetOutputPort("capsules"), monitor.GetInputPort("capsules"))
     limiter = builder.AddNamedSystem("velocity_limiter", VelocityLimiter(
         setup.preset, full_speed=safety.full_speed,
-        max_age=math.inf if mutation.accept_stale else budget))
+        max_age=math.inf if mutation.accept_stale else timing.staleness_budget))
     builder.Connect(body_points, limiter.GetInputPort("body_points"))
     builder.Connect(monitor.GetOutputPort("violation"), limiter.GetInputPort("violation"))
     logs = {}

@@ -14,7 +14,7 @@ from hrsf_drake.scenario import Scenario
 from hrsf_drake.diagrams.approach_base import Approach, ApproachInputs, ApproachParts
 from hrsf_drake.diagrams.cell_coverage import scanner_area
 from hrsf_drake.systems.laser_scanner import LaserScanner
-from hrsf_drake.timing import Timing
+from hrsf_drake.timing import machine_stopping_time, sensor_timing
 
 
 class LaserScannerApproach(Approach):
@@ -28,7 +28,8 @@ class LaserScannerApproach(Approach):
         builder, setup, scenario = inputs.builder, inputs.setup, inputs.scenario
         config, safety = scenario.scanner, scenario.safety
         period, stopping = safety.control_period, setup.stopping_time
-        robot_reaction = safety.plc_delay + period + stopping
+        robot_reaction = machine_stopping_time(plc_delay=safety.plc_delay, control_period=period,
+                                               stopping_time=stopping)
         plant = setup.robot_model.plant
         field_distance = protective_field_distance(
             robot_reaction_time=robot_reaction, response_time=config.response_time,
@@ -45,8 +46,8 @@ class LaserScannerApproach(Approach):
             restrictive_speed=setup.preset.most_restrictive,
             exit_margin=scanner_exit_margin(config)))
         builder.Connect(inputs.human_position, scanner.get_input_port())
-        timing = Timing(config.response_time, math.inf,
-                        config.response_time + safety.plc_delay + period, stopping)
+        timing = sensor_timing(config.response_time, plc_delay=safety.plc_delay,
+                               control_period=period, stopping_time=stopping)
         logs = {"intrusion": LogVectorOutput(scanner.GetOutputPort("intrusion"), builder,
                                              scenario.simulation.log_period)}
         return ApproachParts(speed_cap=scanner.GetOutputPort("speed_cap"), timing=timing,

@@ -44,7 +44,6 @@ from hrsf_drake.scenario import Scenario
 from hrsf_drake.scene_geometry import instance_geometries
 from hrsf_drake.timing import Timing
 from hrsf_drake.diagrams.approach_base import Approach, ApproachInputs
-from hrsf_drake.diagrams.approach_hrsf import oracle_processing_time  # noqa: F401 (re-export)
 from hrsf_drake.diagrams.approaches import approach_of
 from hrsf_drake.diagrams.cell_coverage import check_diagram_coverage
 from hrsf_drake.diagrams.judge import add_judge_recorder

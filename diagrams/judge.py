@@ -9,7 +9,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
-from hrsf_drake import iso15066
+from hrsf_drake import iso15066, timing
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.judge import JudgeReport, judge_run
 from hrsf_drake.safety_methods import SafetyMethod
@@ -54,10 +54,10 @@ def declared_reaction(method: SafetyMethod, scenario: Scenario) -> float:
     preset tables, never from the approach's Diagram."""
     from hrsf_drake.diagrams.approaches import approach_of  # its data sheet, not its Diagram
 
-    safety = scenario.safety
-    braking = 1.0 / scenario.time_scaler.max_path_acceleration
-    cycles = 2.0 * safety.control_period
-    return approach_of(method).declared_sensing(method, scenario) + cycles + braking
+    return timing.declared_reaction(
+        approach_of(method).declared_sensing(method, scenario),
+        control_period=scenario.safety.control_period,
+        max_path_acceleration=scenario.time_scaler.max_path_acceleration)
 
 
 def judge_logged_run(logs: dict, scenario: Scenario, preset: SpeedPreset,

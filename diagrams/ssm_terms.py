@@ -19,6 +19,7 @@ import math
 import numpy as np
 
 from hrsf_drake import iso13855, ssm, ssm_bounds
+from hrsf_drake.timing import robot_reaction_time
 from hrsf_drake.body_slots import NUM_SLOTS, SLOT_NAMES, WHOLE_BODY, region_of_slot
 from hrsf_drake.camera_config import CameraConfig, CameraIntrinsics
 from hrsf_drake.hull import cuboid_from_spheres
@@ -81,7 +82,7 @@ def ssm_terms(setup, method: SafetyMethod, preset: MethodPreset, timing) -> SsmT
     lines = [f"S_p terms of {method.name} (preset: {preset.source})", ""]
 
     # S_r: the robot's whole reaction at its largest speed on this path.
-    reaction = ssm_bounds.robot_reaction_time(
+    reaction = robot_reaction_time(
         robot_state_latency=safety.robot_state_latency, plc_delay=safety.plc_delay,
         control_period=safety.control_period, scaler_period=scaler.period)
     v_r = min(safety.full_speed, float(table.g.max()))

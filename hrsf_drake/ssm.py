@@ -7,7 +7,7 @@ each term its own function (sources: reference_numbers.md section 3, S-A, S-I, S
 - S_h: the human's travel while the system reacts and the robot slows down, v_h (T_lat + T_s), with
   v_h from `iso13855.human_approach_speed` (1.6 m/s; 2.0 m/s within 0.5 m).
 - S_r: the robot's travel during its reaction, v_r (T_r + t_Adj + control periods): from the robot
-  state that the hull is computed from until the cap acts (`ssm_bounds.robot_reaction_time`).
+  state that the hull is computed from until the cap acts (`timing.robot_reaction_time`).
 - S_s: the robot's braking distance down to the region's z_dot_max, the largest the time scaler can
   produce (`ssm_bounds.braking_bound`), given as a distance.
 - C: the intrusion distance of ISO 13855 from the camera's detection capability

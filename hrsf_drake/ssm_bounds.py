@@ -3,8 +3,7 @@
 `hrsf_drake.ssm` adds the six terms up; this module computes the inputs that make each one a bound
 for this project's robot and perception rather than an assumption:
 
-- `robot_reaction_time`: the time from the robot state that the hull is computed from until the
-  speed cap acts (T_r, the safety logic's sampling, t_Adj, the time scaler's update), for S_r.
+(S_r's robot reaction time is `hrsf_drake.timing.robot_reaction_time`.)
 - `braking_bound`: the largest braking distance S_s and the longest braking time T_s that the time
   scaler's braking law (|s_ddot| <= a per step of h, `next_path_speed`) can produce from each s of
   the path's speed table, down to a region's z_dot_max.
@@ -35,18 +34,6 @@ _MIN_PATH_SPEED = 1e-6
 def _check(name: str, value: float, positive: bool = False) -> None:
     if not (math.isfinite(value) and (value > 0 if positive else value >= 0)):
         raise ValueError(f"{name} must be finite and {'>' if positive else '>='} 0, got {value}")
-
-
-def robot_reaction_time(*, robot_state_latency: float, plc_delay: float, control_period: float,
-                        scaler_period: float) -> float:
-    """T_r + t_Adj + the control periods (s): from the robot state that the hull is computed from
-    until the time scaler acts on a new cap. The safety logic samples the monitor once per
-    `control_period` (a violation waits up to one period), the PLC path takes `plc_delay`, and the
-    time scaler applies a cap at its next update (up to one `scaler_period`)."""
-    for name, value in (("robot_state_latency", robot_state_latency), ("plc_delay", plc_delay),
-                        ("control_period", control_period), ("scaler_period", scaler_period)):
-        _check(name, value)
-    return robot_state_latency + control_period + plc_delay + scaler_period
 
 
 def next_path_speed(sdot, target, max_path_acceleration: float, period: float):

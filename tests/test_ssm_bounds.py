@@ -12,17 +12,6 @@ from hrsf_drake.perception.error_model import (
 from hrsf_drake.perception.methods import PAPER_PRESETS, Method
 
 
-def test_robot_reaction_time_is_the_whole_chain():
-    # T_r 3 ms + PLC sample 4 ms + t_Adj 50 ms + scaler 2 ms = 59 ms; 94 mm at 1.6 m/s.
-    t = ssm_bounds.robot_reaction_time(robot_state_latency=0.003, plc_delay=0.05,
-                                       control_period=0.004, scaler_period=0.002)
-    assert t == pytest.approx(0.059)
-    assert 1.6 * t == pytest.approx(0.0944)
-    with pytest.raises(ValueError, match="plc_delay"):
-        ssm_bounds.robot_reaction_time(robot_state_latency=0.003, plc_delay=-1,
-                                       control_period=0.004, scaler_period=0.002)
-
-
 def test_braking_on_a_constant_speed_table_is_the_constant_deceleration_by_hand():
     # g = 1 m/s everywhere, s_dot0 = 1, a = 5/s^2, h = 0.01 s: s_dot_k = 1 - 0.05 k, the speed is
     # <= z = 0.2 after k = 16 steps; distance = sum of h (s_dot_k + s_dot_k+1) / 2 over 16 steps.
