@@ -1,4 +1,5 @@
-"""sims/contact_forces.py: the quick study, and the threshold check of speed-cap presets."""
+"""sims/contact_forces.py: the quick study, and the threshold check of speed-cap presets
+(hrsf_drake.diagrams.contact_study_runs.check)."""
 
 import json
 import subprocess
@@ -10,6 +11,7 @@ from conftest import ROOT, load_sim
 from hrsf_drake import iso_speed_gate, speed_presets
 from hrsf_drake.body_regions import BodyRegion as R
 from hrsf_drake.contact_study import load_contact_study
+from hrsf_drake.diagrams.contact_study_runs import check
 from hrsf_drake.iso15066 import Contact, iiwa_pfl_robot
 
 SCRIPT = ROOT / "sims" / "contact_forces.py"
@@ -57,12 +59,12 @@ def test_quick_study_writes_the_table_and_plot(contact_forces, tmp_path, capsys)
     assert (again / "contact_forces.md").read_text() == report
 
 
-def test_check_of_the_simulated_preset_passes(contact_forces):
+def test_check_of_the_simulated_preset_passes():
     preset = speed_presets.preset_by_name("simulated")
     # The hand (the lightest region, the shortest contact) in both experiments, the nominal run:
     # the same run as the study's at that speed.
     config = load_contact_study(scenario_text="{regions: [hands], repeats: 1}")
-    report = contact_forces.check(preset=preset, config=config)
+    report = check(preset=preset, config=config)
     assert report.passed, report.format()
     assert [(r.region, r.contact) for r in report.rows] == [
         (R.HANDS, Contact.TRANSIENT), (R.HANDS, Contact.QUASI_STATIC)]
@@ -81,14 +83,14 @@ def _preset_with_cap(tmp_path, region, cap):
     return path
 
 
-def test_check_fails_a_cap_above_the_limit(contact_forces, tmp_path):
+def test_check_fails_a_cap_above_the_limit(tmp_path):
     # The face's quasi-static limit is 65 N. Clamping it at 125 mm/s, below the ISO formula's
     # 139 mm/s, gives more: the robot overtravels into it while its collision stop detects and
     # brakes (the formula has no stop and no drive pushing on).
     path = _preset_with_cap(tmp_path, R.FACE, 0.125)
     config = load_contact_study(scenario_text="{regions: [face], experiments: [quasi_static], "
                                               "repeats: 1}")
-    report = contact_forces.check(preset=speed_presets.preset_by_name(str(path)), config=config)
+    report = check(preset=speed_presets.preset_by_name(str(path)), config=config)
     assert not report.passed
     (row,) = report.rows
     assert row.cap == 0.125 and row.peak_force > row.force_limit == 65
@@ -118,11 +120,11 @@ def _preset_above_iso(tmp_path):
     return path
 
 
-def test_check_refuses_a_preset_above_the_iso_formula(contact_forces, tmp_path):
+def test_check_refuses_a_preset_above_the_iso_formula(tmp_path):
     path = _preset_above_iso(tmp_path)
     config = load_contact_study(scenario_text="{regions: [chest], repeats: 1}")
     with pytest.raises(iso_speed_gate.AboveIsoError) as error:
-        contact_forces.check(preset=speed_presets.preset_by_name(str(path)), config=config)
+        check(preset=speed_presets.preset_by_name(str(path)), config=config)
     # Every region above it is named with both speeds, even one the configuration does not sweep.
     assert "chest 500 mm/s > ISO 285 mm/s" in str(error.value)
     assert "thighs 500 mm/s > ISO 354 mm/s" in str(error.value)
@@ -133,7 +135,7 @@ def test_check_refuses_a_preset_above_the_iso_formula(contact_forces, tmp_path):
     assert "--allow_above_iso" in result.stderr and "FAIL" not in result.stdout
 
 
-def test_check_above_the_iso_formula_when_allowed_says_why(contact_forces, tmp_path):
+def test_check_above_the_iso_formula_when_allowed_says_why(tmp_path):
     data = json.loads(_preset_above_iso(tmp_path).read_text())
     data["speeds_m_per_s"]["chest"] = 0.3
     path = tmp_path / "chest_300.json"
