@@ -1,10 +1,12 @@
 """The contact-force study: its configuration, and the judgement of measured peaks against Table A.2.
 
 `sims/contact_forces.py` simulates the paper's two contact experiments (`contact_experiment`) for
-every body region at a sweep of Cartesian speeds; this module holds what that study needs besides
-the simulation: the typed configuration (loaded from YAML with `config_loading.load_typed`, errors
-name the field), the limits a contact is judged against, the largest speed that stays inside them,
-and the simulated speed-cap preset (`speed_presets.SIMULATED_PRESET_PATH`).
+every body region at a sweep of Cartesian speeds (the Simulator loop:
+`diagrams/contact_study_runs.py`; the tables, plot and check report: `contact_study_report`); this
+module holds what that study needs besides the simulation and the report: the typed
+configuration (loaded from YAML with `config_loading.load_typed`, errors name the field), the
+limits a contact is judged against, the largest speed that stays inside them, and the simulated
+speed-cap preset (`speed_presets.SIMULATED_PRESET_PATH`).
 
 Which limits. The paper judged both experiments against the *quasi-static* limits of Table A.2 ("the
 HRSF deals with quasi-static situations ... the more conservative quasi-static limits"), and so does
