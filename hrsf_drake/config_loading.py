@@ -11,6 +11,7 @@ YAML is read with a safe loader only.
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from pathlib import Path
@@ -146,6 +147,11 @@ def load_typed(schema, *, filename: str | Path | None = None, child_name: str | 
             raise ConfigError(f"{origin}: {e}") from None
     _validate(result)
     return result
+
+
+def finite_positive(value: float) -> bool:
+    """Whether `value` is a finite number > 0 (for `require`)."""
+    return math.isfinite(value) and value > 0
 
 
 def require(condition: bool, field: str, message: str) -> None:
