@@ -53,6 +53,9 @@ from hrsf_drake.diagrams.workers import Workers, add_kinematic_workers
 from hrsf_drake.diagrams.robot_station import (
     JointController, RobotPlant, add_joint_controller, add_robot_plant)
 from hrsf_drake.systems.contact_monitor import ContactMonitor
+
+# The contact monitor's peak outputs a run reads (per body region).
+CONTACT_PEAKS = ("peak_force", "peak_force_time", "peak_pressure", "peak_pressure_time")
 from hrsf_drake.systems.protective_stop import ProtectiveStopHold
 from hrsf_drake.systems.torque_stop import ExternalTorqueStop
 from hrsf_drake.systems.human_motion import HumanMotion, mannequin_position_order
@@ -333,6 +336,17 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
             ("true_distance", safety_monitor.GetOutputPort("true_distance")),
             ("robot_speed", safety_monitor.GetOutputPort("robot_speed"))):
         logs[name] = LogVectorOutput(port, builder, log_period)
+    # What a run reads back, exported as <block>.<signal>.
+    exported = [("time_scaler.finished", scaler.GetOutputPort("finished")),
+                ("safety_monitor.report", safety_monitor.GetOutputPort("report")),
+                ("approach.speed_cap", cap_port)]
+    if physical is not None:
+        exported += [(f"collision_stop.{name}", torque_stop.GetOutputPort(name))
+                     for name in ("stop", "stop_time")]
+        exported += [(f"contact_monitor.{name}", contact_monitor.GetOutputPort(name))
+                     for name in CONTACT_PEAKS]
+    for name, port in exported:
+        builder.ExportOutput(port, name)
     diagram = builder.Build()
     diagram.set_name(f"hrsf_screwing_{method.name}")
     parts = HrsfScrewingDiagram(

@@ -75,4 +75,5 @@ def simulate_nominal(scenario: Scenario, path: ScrewingPath, end_time: float) ->
     simulator.AdvanceTo(end_time)
     wall = time.perf_counter() - start
     log = parts.state_log.FindLog(context)
-    return NominalRun(log.sample_times().copy(), log.data()[:7].copy(), wall)
+    n = plant.num_positions(parts.robot.model.iiwa)
+    return NominalRun(log.sample_times().copy(), log.data()[:n].copy(), wall)

@@ -20,7 +20,7 @@ from hrsf_drake.systems.safety_monitor import MonitorState
 from hrsf_drake.diagrams.judge import declared_reaction, judge_logged_run
 from hrsf_drake.diagrams.ssm_terms import limiting_slot_terms
 from hrsf_drake.diagrams.hrsf_screwing import (
-    HrsfScrewingDiagram, StudySetup, Timing, build_hrsf_screwing_diagram)
+    CONTACT_PEAKS, HrsfScrewingDiagram, StudySetup, Timing, build_hrsf_screwing_diagram)
 
 # The simulation advances in chunks of this many seconds between checks for the cycle's end.
 _CHUNK = 0.5
@@ -55,10 +55,11 @@ class ScrewingRun:
         """The run's log as columns on the robot state's time base (the paper's columns first)."""
         times, state = self.logs["iiwa_state"]
         columns = {"time": times}
-        for i in range(7):
+        n = len(state) // 2  # the robot's [q; v]
+        for i in range(n):
             columns[f"q{i + 1}"] = state[i]
-        for i in range(7):
-            columns[f"q{i + 1}d"] = state[7 + i]
+        for i in range(n):
+            columns[f"q{i + 1}d"] = state[n + i]
 
         def column(name, row=0, default=np.nan):
             if name not in self.logs:
@@ -112,9 +113,13 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
     simulator = Simulator(parts.diagram, parts.new_context(seed, setup.path.home))
     context = simulator.get_mutable_context()
     simulator.set_target_realtime_rate(scenario.simulation.target_realtime_rate)
-    finished_port = parts.scaler.GetOutputPort("finished")
-    scaler_context = parts.scaler.GetMyContextFromRoot(context)
-    stop = parts.systems.get("collision_stop")
+    diagram = parts.diagram
+
+    def read(name: str):
+        """An exported output (`<block>.<signal>`) in this run's Context, None if not exported."""
+        return diagram.GetOutputPort(name).Eval(context) if diagram.HasOutputPort(name) else None
+
+    physical = diagram.HasOutputPort("collision_stop.stop")
     start = time.perf_counter()
     simulator.Initialize()
     t = 0.0
@@ -123,11 +128,10 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
     while t < scenario.simulation.max_time:
         t = min(t + _CHUNK, scenario.simulation.max_time)
         simulator.AdvanceTo(t)
-        if finished_port.Eval(scaler_context)[0] > 0.5:
+        if read("time_scaler.finished")[0] > 0.5:
             finished = True
             break
-        if stop is not None and stop.GetOutputPort("stop").Eval(
-                stop.GetMyContextFromRoot(context))[0] > 0.5:
+        if physical and read("collision_stop.stop")[0] > 0.5:
             # A collision stop ends the cycle; a second more records the contact's aftermath.
             stopped_since = t if stopped_since is None else stopped_since
             if t - stopped_since >= 1.0:
@@ -141,26 +145,21 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
         log = sink.FindLog(context)
         logs[name] = (log.sample_times().copy(), log.data().copy())
     times, state = logs["iiwa_state"]
+    n = parts.robot.plant.num_positions(parts.robot.model.iiwa)
     try:
-        cycle = measure_cycle_time(times, state[:7], setup.path.home)
+        cycle = measure_cycle_time(times, state[:n], setup.path.home)
     except ValueError:
         cycle = None
-    monitor = parts.safety_monitor.GetOutputPort("report").Eval(
-        parts.safety_monitor.GetMyContextFromRoot(context))
+    monitor = read("safety_monitor.report")
     s_p = None
     if parts.ssm_parameters is not None:
         s_p = parts.ssm_parameters.terms(math.inf).total
     contact_peaks = None
     stop_time = None
-    if stop is not None:
-        value = stop.GetOutputPort("stop_time").Eval(stop.GetMyContextFromRoot(context))[0]
+    if physical:
+        value = read("collision_stop.stop_time")[0]
         stop_time = None if math.isnan(value) else float(value)
-    contact_monitor = parts.systems.get("contact_monitor")
-    if contact_monitor is not None:
-        monitor_context = contact_monitor.GetMyContextFromRoot(context)
-        values = {name: contact_monitor.GetOutputPort(name).Eval(monitor_context)
-                  for name in ("peak_force", "peak_force_time", "peak_pressure",
-                               "peak_pressure_time")}
+        values = {name: read(f"contact_monitor.{name}") for name in CONTACT_PEAKS}
         contact_peaks = {region.value: {name: float(values[name][i]) for name in values}
                          for i, region in enumerate(BodyRegion)}
     return ScrewingRun(method=method, seed=seed, cycle=cycle, finished=finished,

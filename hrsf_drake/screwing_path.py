@@ -179,7 +179,10 @@ def plan_screwing_path(path: PathConfig, robot: RobotConfig) -> ScrewingPath:
     context = plant.CreateDefaultContext()
     home = np.asarray(path.home, dtype=float)
     lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
-    outside = [i + 1 for i in range(7) if not lower[i] <= home[i] <= upper[i]]
+    if len(home) != len(lower):
+        raise PathPlanningError(f"path.home: {len(home)} joint positions, the robot has "
+                                f"{len(lower)}")
+    outside = [i + 1 for i in range(len(home)) if not lower[i] <= home[i] <= upper[i]]
     if outside:
         raise PathPlanningError(f"path.home: joints {outside} are outside their position limits")
     waypoints = [Waypoint("home", home)]

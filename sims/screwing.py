@@ -230,7 +230,8 @@ def _plot(run_: ScrewingRun, path: Path) -> Path:
     columns = run_.table()
     t = columns["time"]
     fig, axes = plt.subplots(1, 4, figsize=(20, 4.2))
-    for i in range(7):
+    joints = sum(1 for name in columns if name.startswith("q") and name[1:].isdigit())
+    for i in range(joints):
         axes[0].plot(t, np.degrees(columns[f"q{i + 1}"]), label=f"$q_{i + 1}$")
         axes[1].plot(t, np.degrees(columns[f"q{i + 1}d"]), label=rf"$\dot q_{i + 1}$")
     axes[0].set(xlabel="Time [s]", ylabel="Robot Joint Angle [°]", title="a)")
