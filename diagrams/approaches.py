@@ -5,24 +5,35 @@ Each entry is an `approach_base.Approach` in a file of its own: the HRSF on grou
 additional safety system, and the safety logic switched off. `build_hrsf_screwing_diagram` asks the
 method's approach to add its blocks; the coverage check and the judge ask it for its sensor's area
 and its declared reaction. A new approach is one file with an `Approach` subclass and one line in
-`REGISTRY`.
+`REGISTERED`.
 """
 
 from __future__ import annotations
 
+import importlib
+
 from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
 from hrsf_drake.diagrams.approach_base import Approach
-from hrsf_drake.diagrams.approach_constant import NoSafetyApproach, SafetyOffApproach
-from hrsf_drake.diagrams.approach_hrsf import NetworkApproach, OracleApproach
-from hrsf_drake.diagrams.approach_scanner import LaserScannerApproach
 
-REGISTRY: tuple[Approach, ...] = (
-    OracleApproach(),
-    NetworkApproach(),
-    LaserScannerApproach(),
-    NoSafetyApproach(),
-    SafetyOffApproach(),
+# One line per approach: "<module>:<Approach subclass>", in the order of the study's tables.
+REGISTERED = (
+    "hrsf_drake.diagrams.approach_hrsf:OracleApproach",
+    "hrsf_drake.diagrams.approach_hrsf:NetworkApproach",
+    "hrsf_drake.diagrams.approach_scanner:LaserScannerApproach",
+    "hrsf_drake.diagrams.approach_constant:NoSafetyApproach",
+    "hrsf_drake.diagrams.approach_constant:SafetyOffApproach",
 )
+
+
+def _load(entry: str) -> Approach:
+    module, name = entry.split(":")
+    approach = getattr(importlib.import_module(module), name)()
+    if not isinstance(approach, Approach):
+        raise TypeError(f"{entry} is not an approach_base.Approach")
+    return approach
+
+
+REGISTRY: tuple[Approach, ...] = tuple(_load(entry) for entry in REGISTERED)
 
 _BY_KIND = {approach.kind: approach for approach in REGISTRY}
 _BY_NAME = {method.name: method for approach in REGISTRY for method in approach.methods()}
