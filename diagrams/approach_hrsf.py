@@ -65,7 +65,7 @@ def _add_network_perception(builder: DiagramBuilder, robot: RobotPlant, method: 
         fps=config.fps, depth_noise=DepthNoiseConfig(enabled=config.depth_noise)))
     perception = add_perception(builder, robot.plant, camera, method.perception,
                                 latency=config.model_latency, threads=config.threads,
-                                known=(robot.model.iiwa, robot.model.cell), name="perception",
+                                known=(robot.model.robot, robot.model.cell), name="perception",
                                 stall=config.stall_window)
     if config.model_latency is not None:
         return perception, camera, perception.worst_case_latency()

@@ -86,7 +86,7 @@ def build_contact_experiment(config: ContactStudyConfig, path: LinePath, *, regi
     builder = DiagramBuilder()
     robot_config = dataclasses.replace(config.robot, time_step=time_step)
     robot = add_robot_plant(builder, robot_config)
-    plant, scene_graph, iiwa = robot.plant, robot.scene_graph, robot.model.iiwa
+    plant, scene_graph, iiwa = robot.plant, robot.scene_graph, robot.model.robot
     plant.set_discrete_contact_approximation(DiscreteContactApproximation.kSap)
     plant.set_contact_model(ContactModel.kHydroelasticWithFallback)
     probe_id = cx.add_contact_probe(plant, scene_graph, iiwa,
@@ -150,6 +150,6 @@ def prepare_run(parts: ContactExperimentDiagram, root_context, config: ContactSt
     parts.motion.set_profile(parts.motion.GetMyMutableContextFromRoot(root_context), profile)
     plant = parts.robot.plant
     plant_context = plant.GetMyMutableContextFromRoot(root_context)
-    plant.SetPositions(plant_context, parts.robot.model.iiwa, parts.path.q(s_start))
+    plant.SetPositions(plant_context, parts.robot.model.robot, parts.path.q(s_start))
     cx.set_specimen_offset(plant, plant_context, parts.specimen, lateral_offset)
     return RunTiming(profile=profile, contact_time=profile.time_at(parts.s_contact))

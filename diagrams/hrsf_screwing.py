@@ -103,7 +103,7 @@ class HrsfScrewingDiagram:
             system.set_seed(system.GetMyMutableContextFromRoot(context), seed)
         plant = self.robot.plant
         plant_context = plant.GetMyMutableContextFromRoot(context)
-        plant.SetPositions(plant_context, self.robot.model.iiwa, home)
+        plant.SetPositions(plant_context, self.robot.model.robot, home)
         if self.physical is not None:
             plant.SetPositions(plant_context, self.physical.instance,
                                self.human_motion.positions(script, 0.0))
@@ -162,7 +162,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     if scenario.human.physical:
         # The compliant worker in the robot's own plant: contacts are simulated.
         physical = add_physical_mannequin(robot.plant, scene_graph,
-                                          robot_instance=robot.model.iiwa,
+                                          robot_instance=robot.model.robot,
                                           cell_instance=robot.model.cell,
                                           effort_scale=scenario.human.physical_effort_scale)
         human_plant, human = robot.plant, physical.instance
@@ -187,7 +187,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         workers = add_kinematic_workers(
             builder, setup=setup, human_plant=human_plant, instances=humans,
             scene_graph=scene_graph, robot_state=robot.plant.get_state_output_port(
-                robot.model.iiwa), seed=seed)
+                robot.model.robot), seed=seed)
         human_motion = workers.systems[0]
         human_position = workers.position
     else:
@@ -218,17 +218,17 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
                         control.controller.get_input_port_desired_acceleration())
     else:
         # The robot's own collision stop (the paper's 20 Nm), which then holds the robot's pose.
-        n_robot = robot.plant.num_velocities(robot.model.iiwa)
+        n_robot = robot.plant.num_velocities(robot.model.robot)
         torque_stop = builder.AddNamedSystem("collision_stop", ExternalTorqueStop(
             n_robot, scenario.safety.collision_torque_limit, scenario.robot.time_step))
-        builder.Connect(robot.plant.get_generalized_contact_forces_output_port(robot.model.iiwa),
+        builder.Connect(robot.plant.get_generalized_contact_forces_output_port(robot.model.robot),
                         torque_stop.get_input_port())
         hold = builder.AddNamedSystem("stop_hold", ProtectiveStopHold(
             n_robot, scenario.robot.time_step))
         builder.Connect(scaler.GetOutputPort("desired_state"), hold.GetInputPort("desired_state"))
         builder.Connect(scaler.GetOutputPort("desired_acceleration"),
                         hold.GetInputPort("desired_acceleration"))
-        builder.Connect(robot.plant.get_state_output_port(robot.model.iiwa),
+        builder.Connect(robot.plant.get_state_output_port(robot.model.robot),
                         hold.GetInputPort("measured_state"))
         builder.Connect(torque_stop.GetOutputPort("stop"), hold.GetInputPort("stop"))
         builder.Connect(hold.GetOutputPort("held_state"),
@@ -238,11 +238,11 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
 
     # The robot's measured state (T_r) and its protective hull.
     period = safety.control_period
-    n = robot.plant.num_positions(robot.model.iiwa)
+    n = robot.plant.num_positions(robot.model.robot)
     state_period = scenario.robot.time_step
     state_delay = builder.AddNamedSystem("robot_state_delay", DiscreteTimeDelay(
         state_period, max(1, int(round(safety.robot_state_latency / state_period))), 2 * n))
-    builder.Connect(robot.plant.get_state_output_port(robot.model.iiwa),
+    builder.Connect(robot.plant.get_state_output_port(robot.model.robot),
                     state_delay.get_input_port())
     split = builder.AddNamedSystem("robot_state_split", Demultiplexer([n, n]))
     builder.Connect(state_delay.get_output_port(), split.get_input_port())
@@ -285,7 +285,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
                          distance_far=danger_terms.terms(math.inf).total,
                          reaction_time=timing.reaction_time)
     inspector = scene_graph.model_inspector()
-    robot_ids = instance_geometries(robot.plant, inspector, robot.model.iiwa, Role.kProximity)
+    robot_ids = instance_geometries(robot.plant, inspector, robot.model.robot, Role.kProximity)
     human_regions = {g: r for h in (humans if physical is None else [human])
                      for g, r in region_geometries(human_plant, inspector, h,
                                                    Role.kProximity).items()}
@@ -303,7 +303,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         pair_distance=scenario.monitor.pair_distance))
     builder.Connect(scene_graph.get_query_output_port(),
                     safety_monitor.GetInputPort("query_object"))
-    builder.Connect(robot.plant.get_state_output_port(robot.model.iiwa),
+    builder.Connect(robot.plant.get_state_output_port(robot.model.robot),
                     safety_monitor.GetInputPort("robot_state"))
 
     if physical is not None:
@@ -321,7 +321,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         builder, scenario=scenario, robot_model=setup.robot_model, spheres=setup.spheres,
         robot_geometries=robot_ids, human_geometries=human_regions, geometry_radii=radii,
         query_port=scene_graph.get_query_output_port(),
-        robot_state_port=robot.plant.get_state_output_port(robot.model.iiwa),
+        robot_state_port=robot.plant.get_state_output_port(robot.model.robot),
         contact_force_port=(contact_monitor.GetOutputPort("contact_force")
                             if physical is not None else None)))
     # The monitor reads the recorder's distances and speed (the same search) instead of its own.
@@ -329,7 +329,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
                     safety_monitor.GetInputPort("judge_sample"))
 
     for name, port in (
-            ("iiwa_state", robot.plant.get_state_output_port(robot.model.iiwa)),
+            ("iiwa_state", robot.plant.get_state_output_port(robot.model.robot)),
             ("path_state", scaler.GetOutputPort("path_state")),
             ("commanded_speed", scaler.GetOutputPort("commanded_speed")),
             ("phase", human_motion.GetOutputPort("phase")),

@@ -46,7 +46,7 @@ def build_nominal_screwing_diagram(scenario: Scenario, path: ScrewingPath) -> No
                     control.controller.get_input_port_desired_state())
     builder.Connect(acceleration_source.get_output_port(),
                     control.controller.get_input_port_desired_acceleration())
-    state_log = LogVectorOutput(robot.plant.get_state_output_port(robot.model.iiwa), builder,
+    state_log = LogVectorOutput(robot.plant.get_state_output_port(robot.model.robot), builder,
                                 STATE_LOG_PERIOD)
     state_log.set_name("iiwa_state_log")
     diagram = builder.Build()
@@ -67,7 +67,7 @@ def simulate_nominal(scenario: Scenario, path: ScrewingPath, end_time: float) ->
     simulator = Simulator(parts.diagram)
     context = simulator.get_mutable_context()
     plant = parts.robot.plant
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), parts.robot.model.iiwa,
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(context), parts.robot.model.robot,
                        path.home)
     simulator.set_target_realtime_rate(scenario.simulation.target_realtime_rate)
     simulator.Initialize()
@@ -75,5 +75,5 @@ def simulate_nominal(scenario: Scenario, path: ScrewingPath, end_time: float) ->
     simulator.AdvanceTo(end_time)
     wall = time.perf_counter() - start
     log = parts.state_log.FindLog(context)
-    n = plant.num_positions(parts.robot.model.iiwa)
+    n = plant.num_positions(parts.robot.model.robot)
     return NominalRun(log.sample_times().copy(), log.data()[:n].copy(), wall)

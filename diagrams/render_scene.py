@@ -83,8 +83,8 @@ class RenderScene:
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
         cell = add_robot_and_cell(plant)
         self.worker = mannequin.add_mannequin(plant, scene_graph)
-        self.iiwa = cell.iiwa
-        self.known_labels = ground_truth.model_labels(plant, (cell.iiwa, cell.cell))
+        self.robot_instance = cell.robot
+        self.known_labels = ground_truth.model_labels(plant, (cell.robot, cell.cell))
         for i, c in enumerate(environment.clutter if environment else ()):
             X = RigidTransform(RollPitchYaw(0, 0, c.yaw), list(c.center))
             plant.RegisterVisualGeometry(plant.world_body(), X, Box(*c.size), f"clutter_{i}",
@@ -133,7 +133,7 @@ class RenderScene:
     def pose(self, sample: SceneSample) -> None:
         """Sets the robot's and the worker's positions and the colours of `sample`."""
         plant, ctx = self.plant, self.plant_context
-        plant.SetPositions(ctx, self.iiwa, np.asarray(sample.q_robot, float))
+        plant.SetPositions(ctx, self.robot_instance, np.asarray(sample.q_robot, float))
         worker = sample.worker
         joints = worker.joints if worker is not None else AWAY
         plant.SetPositions(ctx, self.worker, mannequin.pose_vector(plant, self.worker, **joints))
@@ -146,7 +146,7 @@ class RenderScene:
 
     def hull(self) -> np.ndarray:
         query = self.scene_graph.get_query_output_port().Eval(self.sg_context)
-        return ground_truth.robot_hull_cuboid(self.plant, query, self.iiwa)
+        return ground_truth.robot_hull_cuboid(self.plant, query, self.robot_instance)
 
     def render_images(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(colour RGB uint8, exact depth float32, labels int16) at the current pose."""

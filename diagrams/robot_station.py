@@ -47,7 +47,7 @@ def add_joint_controller(builder: DiagramBuilder, robot_plant: RobotPlant,
 
     Its `desired_state` and `desired_acceleration` inputs are left for the caller to connect.
     """
-    plant, iiwa = robot_plant.plant, robot_plant.model.iiwa
+    plant, iiwa = robot_plant.plant, robot_plant.model.robot
     control_plant, _ = make_control_plant(robot.time_step)
     n = control_plant.num_positions()
     controller = builder.AddNamedSystem("iiwa_controller", InverseDynamicsController(

@@ -145,7 +145,7 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
         log = sink.FindLog(context)
         logs[name] = (log.sample_times().copy(), log.data().copy())
     times, state = logs["iiwa_state"]
-    n = parts.robot.plant.num_positions(parts.robot.model.iiwa)
+    n = parts.robot.plant.num_positions(parts.robot.model.robot)
     try:
         cycle = measure_cycle_time(times, state[:n], setup.path.home)
     except ValueError:

@@ -59,7 +59,7 @@ def hull_boxes(setup) -> np.ndarray:
     path = setup.geometric_path
     boxes = []
     for s in np.append(np.arange(0.0, path.s_end, _HULL_SAMPLE_STEP), path.s_end):
-        plant.SetPositions(context, setup.robot_model.model.iiwa, path.evaluate(s)[0])
+        plant.SetPositions(context, setup.robot_model.model.robot, path.evaluate(s)[0])
         R_WB, p_WB = kinematics.poses(context)
         boxes.append(cuboid_from_spheres(setup.spheres.centers_W(R_WB, p_WB), setup.spheres.radii,
                                          setup.scenario.safety.hull_margin))

@@ -53,7 +53,7 @@ def prepare_study(scenario: Scenario) -> StudySetup:
     geometric = path.geometric_path()
     robot_model = make_robot_model(scenario.cell)
     spheres = robot_bounding_spheres(robot_model.plant, robot_model.scene_graph.model_inspector(),
-                                     robot_model.model.iiwa)
+                                     robot_model.model.robot)
     table = path_speed_table(robot_model.plant, RobotKinematics(robot_model.plant, spheres),
                              geometric, step=scenario.time_scaler.speed_table_step)
     context = robot_model.plant.CreateDefaultContext()

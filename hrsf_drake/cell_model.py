@@ -25,7 +25,7 @@ TCP_FRAME = "tcp"
 
 @dataclasses.dataclass(frozen=True)
 class CellModel:
-    iiwa: ModelInstanceIndex
+    robot: ModelInstanceIndex  # the controlled robot
     cell: ModelInstanceIndex
 
 
@@ -87,7 +87,7 @@ def add_robot_and_cell(plant: MultibodyPlant, cell_config: CellConfig | None = N
                      plant.GetFrameByName(IIWA_BASE_FRAME, iiwa))
     if plant.geometry_source_is_registered():
         add_guards(plant, cell, (cell_config or CellConfig()).guards)
-    return CellModel(iiwa=iiwa, cell=cell)
+    return CellModel(robot=iiwa, cell=cell)
 
 
 def make_control_plant(time_step: float = 0.0) -> tuple[MultibodyPlant, CellModel]:

@@ -133,12 +133,12 @@ class ClosedLoopWorker(LeafSystem):
         self._kinematics = RobotKinematics(robot.plant, spheres)
         self._spheres = spheres
         self._tcp = robot.plant.GetFrameByName(TCP_FRAME)
-        self._iiwa = robot.model.iiwa
+        self._iiwa = robot.model.robot
         self._seed_index = self.DeclareAbstractParameter(AbstractValue.Make(int(seed)))
-        n_robot = robot.plant.num_positions(robot.model.iiwa)
+        n_robot = robot.plant.num_positions(robot.model.robot)
         self._robot_port = self.DeclareVectorInputPort("robot_state", 2 * n_robot)
         self._sp_port = self.DeclareVectorInputPort("protective_distance", 1)
-        self._robot_context = declare_positions_cache(self, robot.plant, robot.model.iiwa,
+        self._robot_context = declare_positions_cache(self, robot.plant, robot.model.robot,
                                                       self._robot_port, state_port=True)
         self._state = self.DeclareDiscreteState(self._initial(seed))
         self._body_context = self.DeclareCacheEntry(

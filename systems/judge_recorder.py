@@ -108,10 +108,10 @@ class JudgeRecorder(LeafSystem):
             geometry_radii=geometry_radii, pair_distance=pair_distance)
         self._query_port = self.DeclareAbstractInputPort("query_object",
                                                          AbstractValue.Make(QueryObject()))
-        n = robot_model.plant.num_positions(robot_model.model.iiwa)
+        n = robot_model.plant.num_positions(robot_model.model.robot)
         self._state_port = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._robot_context = declare_positions_cache(
-            self, robot_model.plant, robot_model.model.iiwa, self._state_port, state_port=True)
+            self, robot_model.plant, robot_model.model.robot, self._state_port, state_port=True)
         self._index = self.DeclareAbstractState(AbstractValue.Make(_initial_state()))
         self._sample = self.DeclareCacheEntry(
             "sample", ValueProducer(

@@ -41,7 +41,7 @@ class ProtectiveHull(LeafSystem):
         if not margin >= 0:
             raise ValueError(f"hull margin must be >= 0 m, got {margin}")
         self._plant = robot.plant
-        self._instance = robot.model.iiwa
+        self._instance = robot.model.robot
         self._spheres = spheres
         self._kinematics = RobotKinematics(robot.plant, spheres)
         self._margin = margin

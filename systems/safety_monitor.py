@@ -131,11 +131,11 @@ class SafetyMonitor(LeafSystem):
         self._tolerance = speed_tolerance
         self._query_port = self.DeclareAbstractInputPort("query_object",
                                                          AbstractValue.Make(QueryObject()))
-        n = robot_model.plant.num_positions(robot_model.model.iiwa)
+        n = robot_model.plant.num_positions(robot_model.model.robot)
         self._state_port = self.DeclareVectorInputPort("robot_state", 2 * n)
         self._sample_port = self.DeclareVectorInputPort("judge_sample", SAMPLE_SIZE)
         self._robot_context = declare_positions_cache(
-            self, robot_model.plant, robot_model.model.iiwa, self._state_port, state_port=True)
+            self, robot_model.plant, robot_model.model.robot, self._state_port, state_port=True)
         self._index = self.DeclareAbstractState(AbstractValue.Make(_initial_state()))
         self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update)
         ticket = {self.abstract_state_ticket(self._index)}

@@ -219,6 +219,6 @@ def test_guards_are_cell_geometry_walls_render_as_cell_and_fences_are_mesh():
     depth = camera.depth_image.Eval(sensor_context).data[:, :, 0]
     assert depth[int(v), int(u)] == pytest.approx(p_C[2], abs=0.02)  # the wall, not the floor
     label = camera.label_image.Eval(sensor_context).data[:, :, 0]
-    known = label_mask(label, model_labels(plant, (model.iiwa, model.cell)))
+    known = label_mask(label, model_labels(plant, (model.robot, model.cell)))
     assert known[int(v), int(u)]
     assert known[int(v) - 3:int(v) + 4, int(u) - 3:int(u) + 4].all()

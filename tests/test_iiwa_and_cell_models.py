@@ -124,7 +124,7 @@ def test_cell_frames_and_robot_labels():
         props = inspector.GetPerceptionProperties(geometry_id)
         if props is not None:
             assert int(props.GetProperty("label", "id")) < ROBOT_LABEL_LIMIT
-    assert plant.num_positions() == plant.num_positions(model.iiwa) == 7
+    assert plant.num_positions() == plant.num_positions(model.robot) == 7
 
 
 def test_robot_self_collisions_are_filtered():
@@ -136,11 +136,11 @@ def test_robot_self_collisions_are_filtered():
     context = diagram.CreateDefaultContext()
     plant_context = plant.GetMyMutableContextFromRoot(context)
     # A folded wrist in which link 7 and the tool overlap link 5.
-    plant.SetPositions(plant_context, model.iiwa, [0, 0.5, 0, -1.5, 0, 2.09, 0])
+    plant.SetPositions(plant_context, model.robot, [0, 0.5, 0, -1.5, 0, 2.09, 0])
     query = scene_graph.get_query_output_port().Eval(
         scene_graph.GetMyContextFromRoot(context))
     inspector = query.inspector()
-    iiwa_bodies = {plant.get_body(i).name() for i in plant.GetBodyIndices(model.iiwa)}
+    iiwa_bodies = {plant.get_body(i).name() for i in plant.GetBodyIndices(model.robot)}
     for pair in query.ComputePointPairPenetration():
         names = {plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name()
                  for g in (pair.id_A, pair.id_B)}
@@ -150,7 +150,7 @@ def test_robot_self_collisions_are_filtered():
 def test_instance_geometries_are_the_instances_geometries_body_by_body():
     model = cell_model.make_robot_model()
     plant, inspector = model.plant, model.scene_graph.model_inspector()
-    for instance in (model.model.iiwa, model.model.cell):
+    for instance in (model.model.robot, model.model.cell):
         per_body = body_geometries(plant, inspector, instance, Role.kProximity)
         assert [b for b, _ in per_body] == list(plant.GetBodyIndices(instance))
         ids = instance_geometries(plant, inspector, instance, Role.kProximity)
@@ -158,4 +158,4 @@ def test_instance_geometries_are_the_instances_geometries_body_by_body():
         expected = {g for g in inspector.GetAllGeometryIds(Role.kProximity)
                     if plant.GetBodyFromFrameId(inspector.GetFrameId(g)).model_instance() == instance}
         assert set(ids) == expected and len(ids) == len(expected)
-    assert instance_geometries(plant, inspector, model.model.iiwa, Role.kPerception)
+    assert instance_geometries(plant, inspector, model.model.robot, Role.kPerception)

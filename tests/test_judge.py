@@ -237,12 +237,12 @@ def _scene(robot_q, human_q, duration):
                         scene_graph.get_source_pose_port(plant.get_source_id()))
         sources.append(source)
     inspector = scene_graph.model_inspector()
-    robot_ids = instance_geometries(robot_plant, inspector, cell.iiwa, Role.kProximity)
+    robot_ids = instance_geometries(robot_plant, inspector, cell.robot, Role.kProximity)
     human_regions = region_geometries(human_plant, inspector, human)
     radii = {g: bounding_radius(inspector.GetShape(g)) for g in robot_ids + list(human_regions)}
     robot_model = make_robot_model()
     spheres = robot_bounding_spheres(robot_model.plant, robot_model.scene_graph.model_inspector(),
-                                     robot_model.model.iiwa)
+                                     robot_model.model.robot)
     recorder = builder.AddSystem(JudgeRecorder(
         robot_model=robot_model, spheres=spheres, robot_geometries=robot_ids,
         human_geometries=human_regions, geometry_radii=radii, period=H))

@@ -247,12 +247,12 @@ def test_perception_with_the_rendering_camera_in_a_diagram(frames):
     hull = builder.AddSystem(ConstantVectorSource(truth.hull))
     perception = add_perception(builder, plant, camera, Method.BODY_SEGMENTATION,
                                 hull=hull.get_output_port(), latency=0.05,
-                                known=(cell.iiwa, cell.cell))
+                                known=(cell.robot, cell.cell))
     diagram = builder.Build()
     simulator = Simulator(diagram)
     plant_context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
     sample = _scene_samples(scene)[0]
-    plant.SetPositions(plant_context, cell.iiwa, sample.q_robot)
+    plant.SetPositions(plant_context, cell.robot, sample.q_robot)
     plant.SetPositions(plant_context, worker,
                        mannequin.pose_vector(plant, worker, **sample.worker.joints))
     simulator.AdvanceTo(0.06)

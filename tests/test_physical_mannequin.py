@@ -33,7 +33,7 @@ class Scene:
         robot = add_robot_plant(builder, robot_config)
         self.plant, self.robot = robot.plant, robot
         self.human = physical_mannequin.add_physical_mannequin(
-            self.plant, robot.scene_graph, robot_instance=robot.model.iiwa,
+            self.plant, robot.scene_graph, robot_instance=robot.model.robot,
             cell_instance=robot.model.cell, resolution_hint=0.01)
         self.plant.Finalize()
         self.pose_source = builder.AddSystem(ConstantVectorSource(
@@ -68,7 +68,7 @@ class Scene:
             self.pose_source.GetMyMutableContextFromRoot(context)).SetFromVector(
             self.human.desired_state(self.plant, q_desired))
         plant_context = self.plant.GetMyMutableContextFromRoot(context)
-        self.plant.SetPositions(plant_context, self.robot.model.iiwa, self.path.q(0.0))
+        self.plant.SetPositions(plant_context, self.robot.model.robot, self.path.q(0.0))
         self.plant.SetPositions(plant_context, self.human.instance, q_start)
         return simulator, plant_context
 

@@ -37,7 +37,7 @@ PARAMETERS = SsmParameters(latency=0.812, stopping_time=0.0, robot_latency=0.003
 def robot():
     model = make_robot_model()
     spheres = robot_bounding_spheres(model.plant, model.scene_graph.model_inspector(),
-                                     model.model.iiwa)
+                                     model.model.robot)
     return model, spheres
 
 
@@ -45,9 +45,9 @@ def _robot_surface(model, q):
     """Points on every robot proximity geometry at q, in W."""
     plant, inspector = model.plant, model.scene_graph.model_inspector()
     context = plant.CreateDefaultContext()
-    plant.SetPositions(context, model.model.iiwa, q)
+    plant.SetPositions(context, model.model.robot, q)
     points = []
-    for body_index, geometry_ids in body_geometries(plant, inspector, model.model.iiwa,
+    for body_index, geometry_ids in body_geometries(plant, inspector, model.model.robot,
                                                     Role.kProximity):
         X_WB = plant.EvalBodyPoseInWorld(context, plant.get_body(body_index))
         for g in geometry_ids:

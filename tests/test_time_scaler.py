@@ -25,7 +25,7 @@ def path_setup():
     geometric = path.geometric_path()
     robot = make_robot_model()
     spheres = robot_bounding_spheres(robot.plant, robot.scene_graph.model_inspector(),
-                                     robot.model.iiwa)
+                                     robot.model.robot)
     kinematics = RobotKinematics(robot.plant, spheres)
     table = path_speed_table(robot.plant, kinematics, geometric)
     return path, geometric, table, robot, kinematics
@@ -133,19 +133,19 @@ def test_closed_loop_robot_surface_stays_under_the_cap(path_setup):
                     control.controller.get_input_port_desired_state())
     builder.Connect(scaler.GetOutputPort("desired_acceleration"),
                     control.controller.get_input_port_desired_acceleration())
-    log = LogVectorOutput(robot_plant.plant.get_state_output_port(robot_plant.model.iiwa),
+    log = LogVectorOutput(robot_plant.plant.get_state_output_port(robot_plant.model.robot),
                           builder, 0.005)
     diagram = builder.Build()
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     robot_plant.plant.SetPositions(robot_plant.plant.GetMyMutableContextFromRoot(context),
-                                   robot_plant.model.iiwa, path.home)
+                                   robot_plant.model.robot, path.home)
     simulator.AdvanceTo(4.0)
     states = log.FindLog(context).data()
     plant_context = robot.plant.CreateDefaultContext()
     speeds = []
     for x in states.T:
-        robot.plant.SetPositionsAndVelocities(plant_context, robot.model.iiwa, x)
+        robot.plant.SetPositionsAndVelocities(plant_context, robot.model.robot, x)
         speeds.append(kinematics.max_point_speed(plant_context))
     assert max(speeds) <= 0.25 * 1.02
     assert max(speeds) > 0.2

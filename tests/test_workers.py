@@ -175,7 +175,7 @@ def _closed_loop(setup, config, *, sp: float, robot_q=None, t_end=6.0, robot_v=N
     q_joints[order] = q_log.data()
     plant = setup.robot_model.plant
     robot_context = plant.CreateDefaultContext()
-    plant.SetPositions(robot_context, setup.robot_model.model.iiwa, q)
+    plant.SetPositions(robot_context, setup.robot_model.model.robot, q)
     p_WT = plant.GetFrameByName(TCP_FRAME).CalcPoseInWorld(robot_context).translation()
     kinematics = RobotKinematics(plant, setup.spheres)
     hull = hull_math.cuboid_from_spheres(setup.spheres.centers_W(*kinematics.poses(robot_context)),
@@ -395,7 +395,7 @@ def test_the_lunge_worker_reads_the_tool_speed_from_the_true_state(setup):
     tcp = plant.GetFrameByName(TCP_FRAME)
     points = []
     for qi in (q, q + h * v):
-        plant.SetPositions(plant_context, setup.robot_model.model.iiwa, qi)
+        plant.SetPositions(plant_context, setup.robot_model.model.robot, qi)
         points.append(tcp.CalcPoseInWorld(plant_context).translation())
     worker.GetInputPort("robot_state").FixValue(context, np.concatenate([q, v]))
     assert worker.tool_speed(context) == pytest.approx(
