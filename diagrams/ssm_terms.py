@@ -28,7 +28,8 @@ from hrsf_drake.mannequin import make_mannequin_model
 from hrsf_drake.path_speed import RobotKinematics
 from hrsf_drake.perception.error_model import (
     ErrorDistribution, paper_errors, recorded_errors, target_name)
-from hrsf_drake.perception.methods import Method, MethodPreset
+from hrsf_drake.perception.method_specs.base import TruthPoints
+from hrsf_drake.perception.methods import MethodPreset
 from hrsf_drake.safety_methods import SafetyMethod
 from hrsf_drake.diagrams.study_setup import uses_measured_presets
 from hrsf_drake.systems.separation_monitor import SsmParameters
@@ -114,9 +115,10 @@ def ssm_terms(setup, method: SafetyMethod, preset: MethodPreset, timing) -> SsmT
         lines += [f"T_s = {configured:g} s (configured: safety.stopping_time), S_s = v_r T_s / 2 "
                   f"= {s_s[0]:.4f} m (a declared stopping time, constant deceleration)"]
 
-    # Z_d per slot: the p99 of the error's norm, plus the body radius around keypoints.
+    # Z_d per slot: the p99 of the error's norm, plus the body radius around keypoints (for a
+    # method whose points are keypoints: joint centres inside the body).
     errors = error_distribution(method, preset, scenario)
-    radii = _radii() if method.perception is Method.POSE_ESTIMATION else {}
+    radii = _radii() if method.perception.spec.truth_points is TruthPoints.KEYPOINTS else {}
     z_d = []
     lines.append(f"Z_d = p{100 * ssm_bounds.Z_D_QUANTILE:g}(|e|)"
                  + (" + r (the region's radius around its keypoints)" if radii else "")

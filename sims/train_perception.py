@@ -79,7 +79,7 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
         config = training.TrainConfig(
             method=method, time_budget=time_budget, batch_size=batch_size, seed=seed,
             threads=threads, validation_fraction=validation_fraction,
-            crop_size=None if method is Method.BODY_RECOGNITION else training.DENSE_CROP,
+            crop_size=training.DENSE_CROP if method.spec.trains_on_windows else None,
             learning_rate=learning_rate)
         init = None
         if init_dir is not None:
@@ -152,11 +152,7 @@ def _write_summary(out: Path) -> None:
         v = r["validation"]
         if not v:
             continue
-        score = {"body_recognition": lambda: f"AP50 {v['ap50']:.3f}",
-                 "body_segmentation": lambda: f"mask IoU {v['mask_iou']:.3f}",
-                 "pose_estimation": lambda: f"PCK@0.1 {v['pck@0.1']:.3f}, PCK@5px "
-                                            f"{v['pck@5px']:.3f}",
-                 "body_part_segmentation": lambda: f"mIoU {v['part_miou']:.3f}"}[name]()
+        score = Method.parse(name).spec.score_summary(v)
         lines.append(f"| {name} | {r['parameters']} | {r['size_mb']:.2f} | {r['steps']} | "
                      f"{r['seconds']:.0f} | {score} | {v['inference_ms_median']:.1f} / "
                      f"{v['inference_ms_p95']:.1f} |")

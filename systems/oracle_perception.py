@@ -14,6 +14,7 @@ from hrsf_drake.body_regions import (
     KEYPOINTS, NEIGHBOUR_KEYPOINTS, BodyRegion, keypoint_frame_name)
 from hrsf_drake.mannequin import MannequinModel, body_surface_points
 from hrsf_drake.perception.error_model import ErrorDistribution, target_name
+from hrsf_drake.perception.method_specs.base import TruthPoints
 from hrsf_drake.perception.methods import Method
 from hrsf_drake.perception.types import PerceptionStatus
 from hrsf_drake.systems.perception_pipeline import FrameResult, PerceptionPipeline
@@ -80,6 +81,9 @@ class OraclePerception(PerceptionPipeline):
     At each frame the true body is posed from the joint positions, and only what lies in the
     camera's field of view counts (occlusion is ignored: the oracle sees through the robot and
     the clutter). With several workers, each region's point is the closest over all of them.
+    The method's spec says which true points count (`truth_points`: the body's surface or its
+    keypoints) and whether one point per region or one whole-body point is reported
+    (`per_region`):
     - body_recognition, body_segmentation: one whole-body point, the surface point closest to the
       hull (ties: closest to its centre);
     - body_part_segmentation: per region, its surface point closest to the hull;
@@ -96,7 +100,7 @@ class OraclePerception(PerceptionPipeline):
                  stall: tuple[float, float] | None = None):
         super().__init__(method=f"oracle_{method.value}", frame_period=frame_period,
                          processing_time=processing_time, stall=stall)
-        self._kind = method
+        self._spec = method.spec
         self._plant = mannequin.plant
         self._instance = mannequin.instance
         self._camera = camera
@@ -124,12 +128,19 @@ class OraclePerception(PerceptionPipeline):
         self._scratch = declare_positions_cache(self, self._plant, instances, self._q_port)
 
     def true_points(self, context) -> tuple[np.ndarray, list[BodyRegion]]:
-        """The candidate ground-truth points (surface or keypoints) in W and their regions."""
+        """The candidate ground-truth points (surface or keypoints, as the method's
+        `truth_points`) in W and their regions."""
         plant_context = self._scratch.Eval(context).context
-        if self._kind is Method.POSE_ESTIMATION:
-            points = np.array([f.CalcPoseInWorld(plant_context).translation()
-                               for f in self._keypoint_frames])
-            return points, list(self._keypoint_regions)
+        if self._spec.truth_points is TruthPoints.KEYPOINTS:
+            return self._keypoint_points(plant_context)
+        return self._surface_points(plant_context)
+
+    def _keypoint_points(self, plant_context) -> tuple[np.ndarray, list[BodyRegion]]:
+        points = np.array([f.CalcPoseInWorld(plant_context).translation()
+                           for f in self._keypoint_frames])
+        return points, list(self._keypoint_regions)
+
+    def _surface_points(self, plant_context) -> tuple[np.ndarray, list[BodyRegion]]:
         points, regions = [], []
         for body, p_B, region in zip(self._part_bodies, self._part_points_B, self._part_regions):
             X_WB = self._plant.EvalBodyPoseInWorld(plant_context, self._plant.get_body(
@@ -159,7 +170,7 @@ class OraclePerception(PerceptionPipeline):
         points_W = points_W[inside]
         regions = [r for r, keep in zip(regions, inside) if keep]
         chosen: list[tuple[BodyRegion | None, np.ndarray]] = []
-        if self._kind.per_region:
+        if self._spec.per_region:
             region_array = np.array([r.value for r in regions])
             for region in BodyRegion:
                 mask = region_array == region.value

@@ -30,6 +30,7 @@ import numpy as np
 from hrsf_drake import hull as hull_math
 from hrsf_drake.body_regions import KEYPOINTS, BodyRegion
 from hrsf_drake.perception.extraction import KEYPOINT_NAMES, REGIONS, ExtractedPoint, to_camera
+from hrsf_drake.perception.method_specs.base import TruthPoints
 from hrsf_drake.perception.methods import PAPER_PRESETS, Method
 
 DISTANCE_BINS = ((1.0, 2.0), (2.0, 3.0), (3.0, 4.0), (4.0, 5.0), (5.0, 6.0))
@@ -55,13 +56,16 @@ class Truth:
 
 
 def truth_targets(method: Method, truth: Truth) -> dict[str, np.ndarray]:
-    """Target name (WHOLE_BODY or a region's value) -> the true point of `method`'s comparison."""
-    if not method.per_region:
+    """Target name (WHOLE_BODY or a region's value) -> the true point of `method`'s comparison:
+    as the method's spec says, one whole-body point or one per region, of the body's surface or
+    its keypoints."""
+    spec = method.spec
+    if not spec.per_region:
         if np.all(np.isfinite(truth.closest_W[0])):
             return {WHOLE_BODY: truth.closest_W[0]}
         return {}
     targets = {}
-    if method is Method.BODY_PART_SEGMENTATION:
+    if spec.truth_points is TruthPoints.SURFACE:
         for i, region in enumerate(REGIONS):
             if np.all(np.isfinite(truth.closest_W[i + 1])):
                 targets[region.value] = truth.closest_W[i + 1]
@@ -209,7 +213,7 @@ def markdown_tables(report: dict) -> str:
                 cells = [f"{_mm(s.get(f'd{a}_mean'))} ± {_mm(s.get(f'd{a}_std'))}" for a in "xyz"]
                 lines.append(f"| {method.title} | {name} | {' | '.join(cells)} | "
                              f"{_pct(s['failure_rate'])} | {s['n']} |")
-    for method, r in _reported(report, (Method.POSE_ESTIMATION, Method.BODY_PART_SEGMENTATION)):
+    for method, r in _reported(report, [m for m in Method if m.per_region]):
         bins = [bin_name(*b) for b in DISTANCE_BINS]
         cells: dict = {}
         for key, s in r["by_category_distance_target"].items():

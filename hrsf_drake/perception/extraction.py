@@ -17,16 +17,22 @@ P_q^R; distance 0 inside it); among equally close points (several inside the hul
 nearest the cuboid's centre wins. Pixel (u, v) = (column, row) back-projects through the intrinsics
 at its integer coordinates, then goes to the world frame with the camera's extrinsics X_WC.
 
+One step beyond the paper's rules, before the extraction of the mask and part methods: blobs of
+person pixels smaller than `MIN_BLOB_FRACTION` of the largest blob are dropped (`main_blobs`). A
+stray false positive on the robot is close to the hull by construction, so the "closest point"
+rule would otherwise pick it.
+
 The same functions compute the ground truth from a label image and the exact depth, so the
 prediction and the truth follow one rule.
 
-Plain numpy: no Drake, no torch.
+Plain numpy (and OpenCV's connected components): no Drake, no torch.
 """
 
 from __future__ import annotations
 
 import dataclasses
 
+import cv2
 import numpy as np
 
 from hrsf_drake import hull as hull_math
@@ -43,6 +49,9 @@ REGIONS = tuple(BodyRegion)
 # Region index images: 0 is "not a person", i + 1 is REGIONS[i].
 NUM_PART_CLASSES = len(REGIONS) + 1
 KEYPOINT_NAMES = tuple(KEYPOINTS)
+# Masks and parts: connected blobs of person pixels smaller than this fraction of the largest blob
+# are dropped (stray false positives, e.g. on the robot, would otherwise be "closest").
+MIN_BLOB_FRACTION = 0.2
 
 
 @dataclasses.dataclass(frozen=True)
@@ -236,3 +245,14 @@ def _closer(a: ExtractedPoint, b: ExtractedPoint, hull) -> bool:
         return a.hull_distance < b.hull_distance
     (da, db) = hull_math.distance_to_cuboid_center(np.stack([a.p_W, b.p_W]), hull)
     return da < db
+
+
+def main_blobs(mask: np.ndarray, min_fraction: float = MIN_BLOB_FRACTION) -> np.ndarray:
+    """`mask` without its 8-connected blobs smaller than `min_fraction` of the largest one."""
+    mask = np.asarray(mask, dtype=bool)
+    if not mask.any():
+        return mask
+    count, labels, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), 8)
+    areas = stats[1:, cv2.CC_STAT_AREA]
+    keep = np.flatnonzero(areas >= min_fraction * areas.max()) + 1
+    return np.isin(labels, keep)

@@ -1,4 +1,7 @@
-"""The paper's four perception methods and the presets that describe them to the safety logic.
+"""The perception methods and the presets that describe them to the safety logic.
+
+`Method` has one member per method of the registry (`method_specs.REGISTERED`, the paper's four);
+what a method does at each stage is its spec (`Method.spec`, one module per method).
 
 A preset gives what S_p needs from a method: its worst-case latency t_Lat-Max (for S_h) and its
 per-axis position error bound (for Z_d), and what the ground-truth oracle needs to stand in for it
@@ -18,27 +21,25 @@ import json
 from pathlib import Path
 
 from hrsf_drake import model_paths
+from hrsf_drake.perception import method_specs
 
 
-class Method(enum.Enum):
-    BODY_RECOGNITION = "body_recognition"  # person boxes (the paper: SSD)
-    BODY_SEGMENTATION = "body_segmentation"  # person mask (Mask R-CNN)
-    POSE_ESTIMATION = "pose_estimation"  # keypoints (DeepPose)
-    BODY_PART_SEGMENTATION = "body_part_segmentation"  # per-pixel body regions (body part parsing)
+class _MethodEnum(enum.Enum):
+    """A registered perception method; its value is its name in `method_specs.REGISTERED`."""
+
+    @property
+    def spec(self):
+        """The method's `method_specs.base.MethodSpec` (its module is imported on first use)."""
+        return method_specs.spec(self.value)
 
     @property
     def per_region(self) -> bool:
         """Part methods give one point per body region; box and mask methods one whole-body point."""
-        return self in (Method.POSE_ESTIMATION, Method.BODY_PART_SEGMENTATION)
+        return self.spec.per_region
 
     @property
     def title(self) -> str:
-        return {
-            Method.BODY_RECOGNITION: "Human Body Recognition",
-            Method.BODY_SEGMENTATION: "Human Body Segmentation",
-            Method.POSE_ESTIMATION: "Human Pose Estimation",
-            Method.BODY_PART_SEGMENTATION: "Human Body Part Segmentation",
-        }[self]
+        return self.spec.title
 
     @classmethod
     def parse(cls, text: str) -> "Method":
@@ -47,6 +48,13 @@ class Method(enum.Enum):
                 return method
         raise ValueError(f"unknown perception method {text!r}; expected one of "
                          f"{[m.value for m in cls]}")
+
+
+# One member per registered method, in the registry's order: BODY_RECOGNITION = "body_recognition"
+# (the paper: SSD), BODY_SEGMENTATION (Mask R-CNN), POSE_ESTIMATION (DeepPose),
+# BODY_PART_SEGMENTATION (body part parsing).
+Method = _MethodEnum("Method", [(name.upper(), name) for name in method_specs.REGISTERED],
+                     module=__name__, qualname="Method")
 
 
 @dataclasses.dataclass(frozen=True)

@@ -2,25 +2,18 @@
 
 Per step: a batch of random training frames, augmented (random scale 0.75-1.3 and shift, a
 horizontal flip with left and right keypoints swapped, brightness, contrast, gamma, per-channel
-gain, saturation, noise and blur), through the network; the loss of the method:
+gain, saturation, noise and blur), through the network; the method's targets and loss
+(`method_specs`: `MethodSpec.targets`, `MethodSpec.loss`).
 
-- body_recognition: CenterNet's penalty-reduced focal loss on the centre heatmap (stride 4,
-  Gaussians of sigma 0.15 x the box's shorter side), L1 on log size and on the centre offset;
-- body_segmentation: binary cross-entropy plus soft Dice at the output's stride 2 (targets: the
-  2 x 2 blocks' majority label);
-- pose_estimation: focal loss on the keypoint heatmaps (stride 2, sigma 1.25 cells) of the visible
-  keypoints;
-- body_part_segmentation: class-weighted cross-entropy (weights from the training set's pixel
-  frequencies) plus soft Dice over the classes present, at stride 2 like the mask.
-
-The dense methods (mask, keypoints, parts) train on 160 x 256 windows, around the person half of
+The dense methods (mask, keypoints, parts: `MethodSpec.trains_on_windows`) train on 160 x 256
+windows, around the person half of
 the time and anywhere else otherwise (`crop`): the networks are fully convolutional, and a window
 costs 40 % of a frame. A run can start from earlier weights (`init`), recorded in the metadata.
 The box detector trains on whole frames (its boxes need the whole person in view).
 
 AdamW with a linear warm-up and a cosine decay over the time budget (the schedule follows the wall
 clock, so a run ends when its budget does). Validation on held-out shards at the end gives the
-scores of `scores`.
+method's scores (`MethodSpec.scorer`, from `scores`).
 """
 
 from __future__ import annotations
@@ -36,8 +29,8 @@ import torch
 import torch.nn.functional as F
 
 from hrsf_drake.perception import dataset as dataset_io
-from hrsf_drake.perception import networks, scores
-from hrsf_drake.perception.extraction import KEYPOINT_NAMES, NUM_PART_CLASSES
+from hrsf_drake.perception import networks
+from hrsf_drake.perception.extraction import KEYPOINT_NAMES
 from hrsf_drake.perception.ground_truth import box_from_mask
 from hrsf_drake.perception.inference import Detector
 from hrsf_drake.perception.methods import Method
@@ -48,7 +41,6 @@ FLIP_PERMUTATION = np.array([KEYPOINT_NAMES.index(
     n.replace("_left", "_TMP").replace("_right", "_left").replace("_TMP", "_right"))
     for n in KEYPOINT_NAMES])
 KEYS = ("color", "parts", "box", "kp_uv", "kp_visible", "pose_class")
-KEYPOINT_SIGMA = 1.25  # cells of the stride-2 heatmap
 DENSE_CROP = (160, 256)  # training windows (h, w) of the dense methods
 # Fraction of the windows centred on the person; the others are anywhere, so that the robot and
 # the cell, always in the frame, are seen whole and often (they are the typical false positives).
@@ -141,115 +133,9 @@ def photometric(x: torch.Tensor, generator: torch.Generator) -> torch.Tensor:
     return x.clamp(0, 1)
 
 
-def downsample_parts(parts: np.ndarray) -> np.ndarray:
-    """Region index images (N x H x W) at stride 2: the most frequent label of each 2 x 2 block
-    (ties: the larger label, so thin parts survive against the background)."""
-    n, h, w = parts.shape
-    hp, wp = -(-h // 2) * 2, -(-w // 2) * 2
-    padded = np.zeros((n, hp, wp), parts.dtype)
-    padded[:, :h, :w] = parts
-    blocks = padded.reshape(n, hp // 2, 2, wp // 2, 2).transpose(0, 1, 3, 2, 4).reshape(
-        n, hp // 2, wp // 2, 4).astype(np.int64)
-    counts = np.zeros((n, hp // 2, wp // 2, NUM_PART_CLASSES), np.int64)
-    for k in range(4):
-        np.put_along_axis(counts, blocks[..., k:k + 1],
-                          np.take_along_axis(counts, blocks[..., k:k + 1], -1) + 1, -1)
-    score = counts * NUM_PART_CLASSES + np.arange(NUM_PART_CLASSES)
-    return score.argmax(-1).astype(np.uint8)
-
-
-def _gaussian(shape, cx, cy, sigma) -> np.ndarray:
-    h, w = shape
-    ys, xs = np.ogrid[:h, :w]
-    return np.exp(-((xs - cx) ** 2 + (ys - cy) ** 2) / (2 * sigma ** 2))
-
-
-def box_targets(boxes: list[np.ndarray | None], shape: tuple[int, int]) -> dict[str, torch.Tensor]:
-    h, w = shape
-    hs, ws = -(-h // networks.BOX_STRIDE), -(-w // networks.BOX_STRIDE)
-    n = len(boxes)
-    heat = np.zeros((n, 1, hs, ws), np.float32)
-    size = np.zeros((n, 2, hs, ws), np.float32)
-    offset = np.zeros((n, 2, hs, ws), np.float32)
-    where = np.zeros((n, 1, hs, ws), np.float32)
-    for i, box in enumerate(boxes):
-        if box is None:
-            continue
-        cx, cy = networks.image_to_stride(np.array([(box[0] + box[2]) / 2, (box[1] + box[3]) / 2]),
-                                          networks.BOX_STRIDE)
-        bw, bh = max(box[2] - box[0], 1.0), max(box[3] - box[1], 1.0)
-        sigma = max(0.8, 0.15 * min(bw, bh) / networks.BOX_STRIDE)
-        c, r = int(np.clip(round(cx), 0, ws - 1)), int(np.clip(round(cy), 0, hs - 1))
-        g = _gaussian((hs, ws), c, r, sigma)
-        g[r, c] = 1.0
-        heat[i, 0] = g
-        size[i, :, r, c] = np.log([bw / networks.BOX_STRIDE, bh / networks.BOX_STRIDE])
-        offset[i, :, r, c] = [cx - c, cy - r]
-        where[i, 0, r, c] = 1.0
-    return {k: torch.from_numpy(v) for k, v in
-            dict(heat=heat, size=size, offset=offset, where=where).items()}
-
-
-def keypoint_targets(uv: np.ndarray, visible: np.ndarray, shape: tuple[int, int]) -> torch.Tensor:
-    h, w = shape
-    hs, ws = -(-h // networks.DENSE_STRIDE), -(-w // networks.DENSE_STRIDE)
-    n, k = visible.shape
-    heat = np.zeros((n, k, hs, ws), np.float32)
-    for i in range(n):
-        for j in np.flatnonzero(visible[i]):
-            cx, cy = networks.image_to_stride(uv[i, j], networks.DENSE_STRIDE)
-            heat[i, j] = _gaussian((hs, ws), cx, cy, KEYPOINT_SIGMA)
-            r, c = int(np.clip(round(cy), 0, hs - 1)), int(np.clip(round(cx), 0, ws - 1))
-            heat[i, j, r, c] = 1.0
-    return torch.from_numpy(heat)
-
-
-def focal_loss(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-    """CenterNet's penalty-reduced pixel-wise focal loss (alpha 2, beta 4), per positive."""
-    p = torch.sigmoid(logits).clamp(1e-4, 1 - 1e-4)
-    pos = target.ge(0.999).float()
-    pos_loss = -torch.log(p) * (1 - p) ** 2 * pos
-    neg_loss = -torch.log(1 - p) * p ** 2 * (1 - target) ** 4 * (1 - pos)
-    return (pos_loss.sum() + neg_loss.sum()) / pos.sum().clamp(min=1.0)
-
-
-def dice_loss(prob: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-    """1 - soft Dice over the batch, per channel, averaged over the channels present."""
-    dims = (0, 2, 3)
-    inter = (prob * target).sum(dims)
-    total = prob.sum(dims) + target.sum(dims)
-    present = target.sum(dims) > 0
-    dice = (2 * inter + 1.0) / (total + 1.0)
-    return (1 - dice[present]).mean() if present.any() else prob.sum() * 0
-
-
-def part_class_weights(parts: np.ndarray) -> torch.Tensor:
-    counts = np.bincount(parts[::4, ::2, ::2].ravel(), minlength=NUM_PART_CLASSES).astype(float)
-    freq = counts / counts.sum()
-    median = np.median(freq[freq > 0])
-    weights = np.sqrt(median / np.maximum(freq, 1e-6))
-    return torch.tensor(np.clip(weights / weights[freq > 0].min(), 1.0, 20.0), dtype=torch.float32)
-
-
 def method_loss(method: Method, out: torch.Tensor, batch: dict,
                 class_weights: torch.Tensor | None) -> torch.Tensor:
-    if method is Method.BODY_RECOGNITION:
-        t = batch["boxes"]
-        heat = focal_loss(out[:, :1], t["heat"])
-        n = t["where"].sum().clamp(min=1.0)
-        size_l = (torch.abs(out[:, 1:3] - t["size"]) * t["where"]).sum() / n
-        offset_l = (torch.abs(out[:, 3:5] - t["offset"]) * t["where"]).sum() / n
-        return heat + size_l + offset_l
-    if method is Method.BODY_SEGMENTATION:
-        target = (batch["parts2"] > 0).float()[:, None]
-        return F.binary_cross_entropy_with_logits(out, target) + \
-            dice_loss(torch.sigmoid(out), target)
-    if method is Method.POSE_ESTIMATION:
-        return focal_loss(out, batch["heatmaps"])
-    target = batch["parts2"].long()
-    ce = F.cross_entropy(out, target, weight=class_weights)
-    onehot = F.one_hot(target, NUM_PART_CLASSES).permute(0, 3, 1, 2).float()
-    return ce + dice_loss(torch.softmax(out, dim=1)[:, 1:], onehot[:, 1:])
+    return method.spec.loss(out, batch, class_weights)
 
 
 def crop(rng: np.random.Generator, color: np.ndarray, parts: np.ndarray, uv: np.ndarray,
@@ -294,13 +180,7 @@ def make_batch(method: Method, frames: Frames, indices: np.ndarray, rng: np.rand
     if do_augment:
         x = photometric(x, generator if generator is not None else torch.Generator())
     batch = {"x": (x - networks.INPUT_MEAN) * networks.INPUT_SCALE, "parts": torch.from_numpy(parts_arr)}
-    if method in (Method.BODY_SEGMENTATION, Method.BODY_PART_SEGMENTATION):
-        batch["parts2"] = torch.from_numpy(downsample_parts(parts_arr))
-    shape = parts_arr.shape[1:]
-    if method is Method.BODY_RECOGNITION:
-        batch["boxes"] = box_targets(boxes, shape)
-    elif method is Method.POSE_ESTIMATION:
-        batch["heatmaps"] = keypoint_targets(np.stack(uvs), np.stack(viss), shape)
+    batch.update(method.spec.targets(parts_arr, boxes, uvs, viss))
     return batch
 
 
@@ -331,8 +211,7 @@ def _train(config: TrainConfig, frames: Frames, *, net: networks.PerceptionNet |
     net.train()
     optimizer = torch.optim.AdamW(net.parameters(), lr=config.learning_rate,
                                   weight_decay=config.weight_decay)
-    class_weights = part_class_weights(frames.parts) \
-        if config.method is Method.BODY_PART_SEGMENTATION else None
+    class_weights = config.method.spec.class_weights(frames.parts)
     start = time.perf_counter()
     step, samples, losses, log = 0, 0, [], []
     while True:
@@ -371,40 +250,17 @@ def validate(model: LoadedModel, frames: Frames, *, threads: int = 2) -> dict:
     """The method's validation scores (see `scores`) and its inference time per frame."""
     torch.set_num_threads(threads)
     detector = Detector(model, threads=threads)
-    method = model.method
-    detections, truths, per_frame = [], [], []
-    confusion = scores.ConfusionMatrix(2 if method is Method.BODY_SEGMENTATION
-                                       else NUM_PART_CLASSES)
-    pck = scores.PckCounter()
+    scorer = model.method.spec.scorer(detector.thresholds)
     times = []
     for i in range(len(frames)):
-        color = frames.color[i]
         t0 = time.perf_counter()
-        prediction = detector.predict(color)
+        prediction = detector.predict(frames.color[i])
         times.append(time.perf_counter() - t0)
-        truth_mask = frames.parts[i] > 0
         box = frames.box[i] if np.all(np.isfinite(frames.box[i])) else None
-        if method is Method.BODY_RECOGNITION:
-            detections.append((prediction.boxes, prediction.box_scores))
-            truths.append(box)
-        elif method is Method.BODY_SEGMENTATION:
-            confusion.add(truth_mask, prediction.mask)
-            if truth_mask.any():
-                per_frame.append(scores.frame_mask_iou(truth_mask, prediction.mask))
-        elif method is Method.POSE_ESTIMATION:
-            pck.add(prediction.keypoints, prediction.keypoint_scores, frames.kp_uv[i],
-                    frames.kp_visible[i], box, detector.keypoint_threshold)
-        else:
-            confusion.add(frames.parts[i], prediction.parts)
+        scorer.add(prediction, parts=frames.parts[i], box=box, kp_uv=frames.kp_uv[i],
+                   kp_visible=frames.kp_visible[i])
     result: dict = {"frames": len(frames),
                     "inference_ms_median": 1e3 * float(np.median(times)),
                     "inference_ms_p95": 1e3 * float(np.percentile(times, 95))}
-    if method is Method.BODY_RECOGNITION:
-        result["ap50"] = scores.average_precision(detections, truths, 0.5)
-    elif method is Method.BODY_SEGMENTATION:
-        result.update(scores.mask_scores(confusion, per_frame))
-    elif method is Method.POSE_ESTIMATION:
-        result.update(pck.scores())
-    else:
-        result.update(scores.part_scores(confusion))
+    result.update(scorer.scores())
     return result
