@@ -369,12 +369,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m hrsf_drake.iso15066",
         description="ISO/TS 15066 body regions with the allowed PFL speeds for a robot.")
-    parser.add_argument("--moving-mass", type=float, default=default.moving_mass,
+    parser.add_argument("--moving_mass", "--moving-mass", type=float, default=default.moving_mass,
                         help="M, total mass of the robot's moving parts in kg "
                              "(default: the authored iiwa, %(default).4f)")
     parser.add_argument("--payload", type=float, default=default.payload,
                         help="m_L, effective payload in kg (default: the screwdriver, %(default)g)")
-    parser.add_argument("--contact-area", type=float, default=default.contact_area,
+    parser.add_argument("--contact_area", "--contact-area", type=float, default=default.contact_area,
                         help="A, contact area in cm^2 (default %(default)g)")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = parser.parse_args(argv)

@@ -100,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
                              "speed, and say why per region (refused otherwise)")
     parser.add_argument("--convergence", type=float, nargs="?", const=200.0, metavar="MM_S",
                         help="peak against time step at this speed (default 200 mm/s)")
-    parser.add_argument("--from-json", metavar="FILE",
+    parser.add_argument("--from_json", "--from-json", metavar="FILE",
                         help="re-render the tables and plot of a study's contact_forces.json "
                              "into --out (no simulation)")
     parser.add_argument("--resume", action="store_true",

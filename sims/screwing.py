@@ -345,7 +345,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true",
                         help="the quick scenario and one repetition: a check in under a minute")
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (%(default)s)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--no_progress", "--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--worker", default=None, metavar="NAME",
                         help="an adversarial worker of --workers_file instead of the scripted one "
                              "(a short episode, capped at the worker's duration)")

@@ -316,7 +316,7 @@ def test_the_study_runs_a_named_worker_and_names_a_missing_one(tmp_path):
     assert json.loads((out / "summary.json").read_text())["scenario"] == (
         "quick+two_workers_in_line")
     with redirect_stderr(io.StringIO()) as stderr:
-        code = screwing.main(["--worker", "nobody", "--out", str(out), "--no-progress"])
+        code = screwing.main(["--worker", "nobody", "--out", str(out), "--no_progress"])
     assert code == 2
     assert "no worker named 'nobody'" in stderr.getvalue()
 
