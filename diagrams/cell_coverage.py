@@ -58,9 +58,11 @@ def largest_protective_distance(parts) -> float | None:
     return None if geometry is None else geometry.field_distance
 
 
-def coverage_map(setup, parts) -> coverage.CoverageMap:
-    """The coverage of one built approach Diagram (`HrsfScrewingDiagram`) in the study's cell."""
-    area = parts.approach.monitored_area(setup, parts)
+def coverage_map(setup, parts, area=None) -> coverage.CoverageMap:
+    """The coverage of one built approach Diagram (`HrsfScrewingDiagram`) in the study's cell;
+    `area`: its sensor's monitored area where the caller has it already."""
+    if area is None:
+        area = parts.approach.monitored_area(setup, parts)
     s_p = largest_protective_distance(parts)
     return _map(setup, parts.method.name, area, 0.0 if s_p is None else s_p)
 
@@ -104,10 +106,11 @@ def camera_presence_area(setup, approach: str, ssm_parameters) -> coverage.Monit
 def check_diagram_coverage(setup, parts) -> None:
     """Raises CoverageError where the approach's worker can reach its S_p envelope unseen (a
     warning instead with `cell.enforce_coverage: false`)."""
-    if parts.approach.monitored_area(setup, parts) is None:
+    area = parts.approach.monitored_area(setup, parts)
+    if area is None:
         return  # no sensor: nothing to cover
     try:
-        coverage.check_coverage(coverage_map(setup, parts))
+        coverage.check_coverage(coverage_map(setup, parts, area))
     except coverage.CoverageError as e:
         if setup.scenario.cell.enforce_coverage:
             raise

@@ -58,15 +58,15 @@ def prepare_study(scenario: Scenario) -> StudySetup:
                              geometric, step=scenario.time_scaler.speed_table_step)
     context = robot_model.plant.CreateDefaultContext()
     X_WC = robot_model.plant.GetFrameByName("camera_mount").CalcPoseInWorld(context)
+    preset = preset_by_name(scenario.safety.speed_preset)
     return StudySetup(
         scenario=scenario, path=path, geometric_path=geometric, speed_table=table,
         robot_model=robot_model, spheres=spheres,
         mannequin=make_mannequin_model(worker_count(scenario.human)),
-        preset=preset_by_name(scenario.safety.speed_preset), X_WC=X_WC,
+        preset=preset, X_WC=X_WC,
         braking_time=braking_bound(
             table.s, table.g, max_path_acceleration=scenario.time_scaler.max_path_acceleration,
-            period=scenario.time_scaler.period, z=preset_by_name(
-                scenario.safety.speed_preset).most_restrictive,
+            period=scenario.time_scaler.period, z=preset.most_restrictive,
             full_speed=scenario.safety.full_speed).stopping_time)
 
 

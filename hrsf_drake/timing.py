@@ -96,8 +96,9 @@ def robot_reaction_time(*, robot_state_latency: float, plc_delay: float, control
 def machine_stopping_time(*, plc_delay: float, control_period: float,
                           stopping_time: float) -> float:
     """The machine's part of a guard's stopping time (ISO 13855's T without the sensor's response):
-    t_Adj, one control period and T_s."""
-    return plc_delay + control_period + stopping_time
+    t_Adj, one control period and T_s: the reaction time of a chain whose sensor takes no time."""
+    return sensor_timing(0.0, plc_delay=plc_delay, control_period=control_period,
+                         stopping_time=stopping_time).reaction_time
 
 
 def braking_time(max_path_acceleration: float) -> float:
