@@ -94,7 +94,7 @@ def add_hrsf_chain(inputs: ApproachInputs, perception, sensing: float,
     exit_margin = safety.presence_exit_margin
     if exit_margin is None:  # frames are captured every (sensing - processing) s at most
         exit_margin = default_exit_margin(sensing - (perception.processing_time or 0.0),
-                                          preset.error_bound)
+                                          max(ssm_parameters.human_uncertainty))
     tracker = builder.AddNamedSystem("presence_tracker", PresenceTracker(
         monitored_area, period=period, exit_margin=exit_margin))
     body_points = perception.GetOutputPort("body_points")

@@ -14,8 +14,11 @@ between frames (`Track`):
   the seen point closest to the hull, whichever hull it uses, at the time it evaluates. With several
   people in one frame the points are one set: the closest point per region over all of them.
 - NO_PERSON while a track exists:
-  - last seen within `exit_margin` of the monitored area's edge (or outside it): the person was
-    seen leaving; the track is dropped and NO_PERSON passes (full speed allowed);
+  - last seen within `exit_margin` of the monitored area's edge (or beyond it, where the margin
+    is negative): the person was seen leaving; the track is dropped and NO_PERSON passes (full
+    speed allowed). The default margin (`default_exit_margin`) holds against the error's tail: it
+    takes an exit only where every true position within Z_d of the last sighting could have
+    walked out before the next frame, so one noisy point at the edge is not an exit;
   - last seen farther inside: the person is lost; the frame becomes PERSON_LOST (the most
     restrictive speed, `FailSafe.PERSON_LOST`) until they are seen again.
 - NO_PERSON with no track (nobody was ever seen entering): passes.
@@ -76,18 +79,29 @@ class PresenceStep:
         return self  # immutable
 
 
-def default_exit_margin(capture_interval: float, error_bound) -> float:
-    """The exit margin (m): how far inside the edge a person who walks out of the monitored area can
-    be seen for the last time. Between the capture of the last frame that shows them and that of the
-    next frame processed (`capture_interval`, s) they walk at most v_h (ISO 13855's walking speed);
-    the point seen is off by at most |error bound|. A larger margin would take more disappearances
-    as exits: keep it this tight."""
+def default_exit_margin(capture_interval: float, error_tail: float) -> float:
+    """The exit margin (m): how far inside the edge of the monitored area a person must have been
+    seen for the last time to count as gone. Between the capture of the last frame that shows them
+    and that of the next frame processed (`capture_interval`, s) they walk at most v_h (ISO 13855's
+    walking speed); the point seen may be off by up to `error_tail` (m, Z_d: the p99 of the
+    position error's norm). So the margin is v_h Δt - Z_d: a person whose true position may lie Z_d
+    deeper inside than seen is taken as gone only if from there, too, they could have left. It is
+    negative where Z_d > v_h Δt (a coarse method takes an exit only from a sighting beyond the
+    edge; else the person stays lost, at the restrictive speed, until seen again). The liberal
+    margin v_h Δt + Z_d would take a worker stepping into a blind pocket, seen once at the edge
+    through a large error, as gone (the 20-seed matrix found that: sims/mutations.py)."""
     if not (math.isfinite(capture_interval) and capture_interval >= 0):
         raise ValueError(f"capture_interval must be finite and >= 0 s, got {capture_interval}")
-    bound = np.asarray(error_bound, dtype=float)
-    if bound.shape != (3,) or not np.all(np.isfinite(bound)):
-        raise ValueError(f"error_bound must be 3 finite values (m), got {error_bound}")
-    return iso13855.WALKING_SPEED * capture_interval + float(np.linalg.norm(bound))
+    if not (math.isfinite(error_tail) and error_tail >= 0):
+        raise ValueError(f"error_tail must be finite and >= 0 m, got {error_tail}")
+    return iso13855.WALKING_SPEED * capture_interval - error_tail
+
+
+def check_exit_margin(exit_margin: float) -> float:
+    """`exit_margin` if finite (m; negative: an exit needs a sighting beyond the edge)."""
+    if not math.isfinite(exit_margin):
+        raise ValueError(f"exit_margin must be finite (m), got {exit_margin}")
+    return float(exit_margin)
 
 
 def _edge_distance(area: MonitoredArea, points: tuple[BodyPoint, ...]) -> float:
@@ -111,8 +125,7 @@ def _filled(points: tuple[BodyPoint, ...]) -> tuple[tuple[BodyPoint, ...], tuple
 def track_presence(track: Track, output: PerceptionOutput | None, area: MonitoredArea, *,
                    exit_margin: float) -> PresenceStep:
     """The track after `output` and the frame the safety logic must see (module docstring)."""
-    if not (math.isfinite(exit_margin) and exit_margin >= 0):
-        raise ValueError(f"exit_margin must be finite and >= 0 m, got {exit_margin}")
+    check_exit_margin(exit_margin)
     if output is None or output.problem() is not None:
         return PresenceStep(track, output)
     if output.status is PerceptionStatus.OK:

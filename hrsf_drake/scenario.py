@@ -194,8 +194,8 @@ class SafetyConfig:
     # the paper configured its iiwa (20 Nm in any joint); the robot then holds its pose.
     collision_torque_limit: float = 20.0
     # The presence tracker's exit margin (m): a tracked person who disappears within it of the
-    # monitored area's edge counts as gone. None: v_h times the time between processed frames
-    # plus |Z_d| (hrsf_drake.presence.default_exit_margin).
+    # monitored area's edge counts as gone (negative: only one seen beyond the edge). None: v_h
+    # times the time between processed frames minus Z_d (hrsf_drake.presence.default_exit_margin).
     presence_exit_margin: typing.Optional[float] = None
 
     def validate(self):
@@ -218,9 +218,9 @@ class SafetyConfig:
         require(_finite_positive(self.collision_torque_limit), "collision_torque_limit",
                 f"must be > 0 N m, got {self.collision_torque_limit}")
         require(self.presence_exit_margin is None or (
-            math.isfinite(self.presence_exit_margin) and 0 <= self.presence_exit_margin <= 5),
+            math.isfinite(self.presence_exit_margin) and -5 <= self.presence_exit_margin <= 5),
             "presence_exit_margin",
-            f"must be null (derived) or in [0, 5] m, got {self.presence_exit_margin}")
+            f"must be null (derived) or in [-5, 5] m, got {self.presence_exit_margin}")
         require(self.hull in ("cuboid", "capsules"), "hull",
                 f"must be 'cuboid' or 'capsules', got {self.hull!r}")
         from hrsf_drake.speed_presets import PRESET_NAMES

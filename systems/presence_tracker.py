@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from hrsf_drake.perception.types import PerceptionOutput
-from hrsf_drake.presence import MonitoredArea, PresenceStep, Track, track_presence
+from hrsf_drake.presence import (
+    MonitoredArea, PresenceStep, Track, check_exit_margin, track_presence)
 
 # The `track` output's entries.
 TRACK_NAMES = ("tracked", "lost", "last_edge_distance", "last_seen_time", "filled_regions")
@@ -60,14 +60,12 @@ class PresenceTracker(LeafSystem):
 
     def __init__(self, area: MonitoredArea, *, exit_margin: float, period: float):
         super().__init__()
-        if not (math.isfinite(exit_margin) and exit_margin >= 0):
-            raise ValueError(f"exit_margin must be finite and >= 0 m, got {exit_margin}")
         if not period > 0:
             raise ValueError(f"period must be > 0 s, got {period}")
         if not callable(getattr(area, "distance_to_edge", None)):
             raise TypeError(f"area must have distance_to_edge(xy), got {type(area).__name__}")
         self._area = area
-        self._exit_margin = exit_margin
+        self._exit_margin = check_exit_margin(exit_margin)
         self._points_port = self.DeclareAbstractInputPort("body_points", AbstractValue.Make(None))
         self._state_index = self.DeclareAbstractState(AbstractValue.Make(_TrackerState()))
         self._step = self.DeclareCacheEntry(

@@ -165,10 +165,21 @@ def test_whole_body_points_are_not_filled():
 
 def test_exit_margin_and_its_default():
     with pytest.raises(ValueError, match="exit_margin"):
-        track_presence(Track(), _frame(0.0), AREA, exit_margin=-0.1)
-    assert default_exit_margin(0.5, (0.3, 0.0, 0.4)) == pytest.approx(1.6 * 0.5 + 0.5)
+        track_presence(Track(), _frame(0.0), AREA, exit_margin=math.nan)
+    # v_h dt - Z_d: the sighting's whole error ball must be able to walk out before the next frame.
+    assert default_exit_margin(0.5, 0.5) == pytest.approx(1.6 * 0.5 - 0.5)
+    assert default_exit_margin(0.2, 1.466) == pytest.approx(0.32 - 1.466)  # negative
+    with pytest.raises(ValueError, match="error_tail"):
+        default_exit_margin(0.2, -0.1)
+    # A negative margin takes an exit only from a sighting beyond the edge.
+    for last_seen, gone in ((AT_EDGE, False), (OUTSIDE, True)):
+        track = Track()
+        for frame in (_frame(0.0, [(None, last_seen)]), _frame(0.1)):
+            step = track_presence(track, frame, AREA, exit_margin=-0.4)
+            track = step.track
+        assert (step.output.status is PerceptionStatus.NO_PERSON) is gone
     with pytest.raises(ValueError, match="capture_interval"):
-        default_exit_margin(math.nan, (0, 0, 0))
+        default_exit_margin(math.nan, 0.0)
 
 
 def test_camera_view_area_of_a_camera_looking_down():
@@ -293,25 +304,28 @@ def test_worker_out_of_view_inside_the_monitored_area_gets_the_restrictive_speed
 def test_the_scenario_sets_the_exit_margin_and_names_a_bad_one(blind_spot_setup):
     setup = blind_spot_setup
     method = parse_method("oracle_pose_estimation")
-    derived = build_hrsf_screwing_diagram(setup, method).systems["presence_tracker"]
+    parts = build_hrsf_screwing_diagram(setup, method)
+    derived = parts.systems["presence_tracker"]
     perception_period = 1 / setup.scenario.perception.fps
-    assert derived.exit_margin > 1.6 * perception_period  # at least one frame's walk
+    z_d = max(parts.ssm_parameters.human_uncertainty)
+    # v_h dt - Z_d, dt at least one frame: negative here (Z_d 0.89 m against 1.6 m/s x 33 ms).
+    assert derived.exit_margin + z_d >= 1.6 * perception_period - 1e-12
+    assert derived.exit_margin < 0
     scenario = load_scenario(filename=ROOT / "sims" / "scenarios.yaml", scenario_name="quick",
                              scenario_text="{safety: {presence_exit_margin: 0.3}}")
     configured = build_hrsf_screwing_diagram(dataclasses.replace(setup, scenario=scenario), method)
     assert configured.systems["presence_tracker"].exit_margin == 0.3
     with pytest.raises(Exception, match="presence_exit_margin"):
-        load_scenario(scenario_text="{safety: {presence_exit_margin: -1}}")
+        load_scenario(scenario_text="{safety: {presence_exit_margin: -6}}")
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known defect found by the 20-seed adversarial matrix (sims/mutations.py): the tracker takes "
-    "an exit from one noisy point. Body recognition's oracle error (p99 1.47 m) puts the last "
-    "point the camera sees of the worker stepping into the blind pocket behind the robot 0.31 m "
-    "outside the presence zone, the track is dropped as 'seen leaving', and the robot runs at "
-    "full speed 0.99 m from the unseen worker (judge: 6 Rule C intervals, margin -0.12 m). The "
-    "exit rule must hold against the error's tail (issue Safety, open)."))
 def test_a_noisy_last_sighting_at_the_blind_pocket_is_not_an_exit():
+    """The 20-seed adversarial matrix's counterexample (sims/mutations.py, blind_spot, seed 11):
+    body recognition's oracle error (p99 1.47 m) put the last point the camera saw of the worker
+    stepping into the blind pocket behind the robot 0.31 m outside the presence zone; with the
+    liberal exit margin (v_h dt + Z_d) the track was dropped as 'seen leaving' and the robot ran at
+    full speed 0.99 m from the unseen worker (6 Rule C intervals, margin -0.12 m). With
+    v_h dt - Z_d it is not an exit."""
     import warnings
 
     from hrsf_drake.diagrams.adversarial_episodes import EpisodeTask, run_episodes
