@@ -93,8 +93,10 @@ def add_hrsf_chain(inputs: ApproachInputs, perception, sensing: float,
         monitored_area = camera_presence_area(setup, method.name, ssm_parameters)
     exit_margin = safety.presence_exit_margin
     if exit_margin is None:  # frames are captured every (sensing - processing) s at most
-        exit_margin = default_exit_margin(sensing - (perception.processing_time or 0.0),
-                                          max(ssm_parameters.human_uncertainty))
+        z_d = max(ssm_parameters.human_uncertainty)
+        exit_margin = default_exit_margin(sensing - (perception.processing_time or 0.0), z_d)
+        if mutation.liberal_exit:
+            exit_margin += 2 * z_d
     tracker = builder.AddNamedSystem("presence_tracker", PresenceTracker(
         monitored_area, period=period, exit_margin=exit_margin))
     body_points = perception.GetOutputPort("body_points")

@@ -10,6 +10,8 @@ argument `mutation`) into an otherwise unchanged system. A mutation test (`tests
 - a term of S_p dropped (S_h, S_r, S_s, C, Z_d or Z_r), or Z_d halved: the SeparationMonitor's S_p with that term
   scaled;
 - NO_PERSON taken as clear: the presence logic switched off (a frame without a person is trusted as "nobody");
+- a liberal exit: the presence tracker takes a person as gone when last seen within v_h dt + Z_d of the edge (the
+  error's tail on the wrong side; the defect the 20-seed matrix found);
 - region labels swapped: the perception output's hands and thighs exchanged (the limiter applies the wrong
   region's z_dot_max); `swap_size` bounds what it can take from the margins;
 - the limiter bypassed: the robot always gets its full speed;
@@ -46,6 +48,8 @@ class Mutation:
     term_factors: tuple[tuple[str, float], ...] = ()
     # The presence logic off: NO_PERSON frames and missing regions are trusted.
     no_person_clear: bool = False
+    # The presence tracker's exit margin v_h dt + Z_d instead of v_h dt - Z_d.
+    liberal_exit: bool = False
     # Two regions whose labels the perception output exchanges.
     swapped_regions: tuple[BodyRegion, BodyRegion] | None = None
     bypass_limiter: bool = False
@@ -83,6 +87,8 @@ MUTATIONS: dict[str, Mutation] = {m.name: m for m in (
     Mutation("z_d_halved", "Z_d halved", term_factors=(("z_d", 0.5),)),
     Mutation("no_person_clear", "NO_PERSON taken as clear (presence logic off)",
              no_person_clear=True),
+    Mutation("liberal_exit", "exit taken within v_h dt + Z_d of the edge (error tail ignored)",
+             liberal_exit=True),
     Mutation("swap_hands_thighs", "region labels swapped: hands <-> thighs",
              swapped_regions=(BodyRegion.HANDS, BodyRegion.THIGHS)),
     Mutation("limiter_bypassed", "the speed limiter bypassed (always full speed)",

@@ -118,16 +118,22 @@ def test_swapping_regions_exchanges_hands_and_thighs_only():
 
 # The fast cases of the matrix: (base scenario, worker, mutation) that the judge flags, on the oracle
 # with the smallest S_p margin; the unmutated system on the same episode shows zero.
-FAST_CASES = [("blind_spot", "scripted", "no_person_clear"),
-              ("perception_stall", "walk_at_tool", "stale_frames_accepted"),
-              ("default", "walk_at_tool", "limiter_bypassed"),
-              ("default", "lunge_hand_first", "drop_s_h")]
+FAST_CASES = [("blind_spot", "scripted", "no_person_clear", ORACLE.name, 0),
+              # The 20-seed matrix's counterexample: body recognition's oracle error (p99 1.47 m)
+              # puts the last point the camera sees of the worker stepping into the blind pocket
+              # behind the robot 0.31 m outside the presence zone; the liberal exit margin
+              # (v_h dt + Z_d) takes it as gone and the robot runs at full speed 0.99 m from them.
+              ("blind_spot", "scripted", "liberal_exit", "oracle_body_recognition", 11),
+              ("perception_stall", "walk_at_tool", "stale_frames_accepted", ORACLE.name, 0),
+              ("default", "walk_at_tool", "limiter_bypassed", ORACLE.name, 0),
+              ("default", "lunge_hand_first", "drop_s_h", ORACLE.name, 0)]
 
 
-@pytest.mark.parametrize("scenario_name, worker, mutation", FAST_CASES)
-def test_the_judge_flags_the_mutation_and_not_the_system(scenario_name, worker, mutation):
+@pytest.mark.parametrize("scenario_name, worker, mutation, approach, seed", FAST_CASES)
+def test_the_judge_flags_the_mutation_and_not_the_system(scenario_name, worker, mutation,
+                                                         approach, seed):
     def judged(name):
-        (row,) = run_episodes(EpisodeTask(ORACLE.name, worker, name, (0,), str(SCENARIOS),
+        (row,) = run_episodes(EpisodeTask(approach, worker, name, (seed,), str(SCENARIOS),
                                           scenario_name))
         assert row["error"] is None, row["error"]
         return row["judge"]
@@ -139,7 +145,9 @@ def test_the_judge_flags_the_mutation_and_not_the_system(scenario_name, worker, 
         broken = judged(mutation)
     assert clean["violations"] == 0, clean
     assert broken["violations"] > 0, broken
-    assert broken["min_margin_m"] < 0 <= clean["min_margin_m"]
+    assert broken["min_margin_m"] < 0
+    # None: the robot was never faster than a close region allows (held slow throughout).
+    assert clean["min_margin_m"] is None or clean["min_margin_m"] >= 0
 
 
 def _slots(**changes):

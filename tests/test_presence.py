@@ -317,22 +317,3 @@ def test_the_scenario_sets_the_exit_margin_and_names_a_bad_one(blind_spot_setup)
     assert configured.systems["presence_tracker"].exit_margin == 0.3
     with pytest.raises(Exception, match="presence_exit_margin"):
         load_scenario(scenario_text="{safety: {presence_exit_margin: -6}}")
-
-
-def test_a_noisy_last_sighting_at_the_blind_pocket_is_not_an_exit():
-    """The 20-seed adversarial matrix's counterexample (sims/mutations.py, blind_spot, seed 11):
-    body recognition's oracle error (p99 1.47 m) put the last point the camera saw of the worker
-    stepping into the blind pocket behind the robot 0.31 m outside the presence zone; with the
-    liberal exit margin (v_h dt + Z_d) the track was dropped as 'seen leaving' and the robot ran at
-    full speed 0.99 m from the unseen worker (6 Rule C intervals, margin -0.12 m). With
-    v_h dt - Z_d it is not an exit."""
-    import warnings
-
-    from hrsf_drake.diagrams.adversarial_episodes import EpisodeTask, run_episodes
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # the blind spot runs with the coverage check off
-        (row,) = run_episodes(EpisodeTask("oracle_body_recognition", "scripted", "none", (11,),
-                                          str(ROOT / "sims" / "scenarios.yaml"), "blind_spot"))
-    assert row["error"] is None, row["error"]
-    assert row["judge"]["violations"] == 0, row["judge"]
