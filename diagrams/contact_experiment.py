@@ -37,8 +37,8 @@ from hrsf_drake.iso15066 import Contact
 from hrsf_drake.line_path import LinePath, TrapezoidProfile
 from hrsf_drake.scene_geometry import instance_geometries
 from hrsf_drake.systems.contact_monitor import ContactMonitor
-from hrsf_drake.systems.path_motion import StoppablePathMotion
-from hrsf_drake.systems.torque_stop import ExternalTorqueStop
+from hrsf_drake.systems.stoppable_path_motion import StoppablePathMotion
+from hrsf_drake.systems.external_torque_stop import ExternalTorqueStop
 
 # Start at least this far (m) before the contact beyond the approach's ramp and cruise.
 START_MARGIN = 0.001

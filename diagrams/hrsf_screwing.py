@@ -56,8 +56,8 @@ from hrsf_drake.systems.contact_monitor import ContactMonitor
 
 # The contact monitor's peak outputs a run reads (per body region).
 CONTACT_PEAKS = ("peak_force", "peak_force_time", "peak_pressure", "peak_pressure_time")
-from hrsf_drake.systems.protective_stop import ProtectiveStopHold
-from hrsf_drake.systems.torque_stop import ExternalTorqueStop
+from hrsf_drake.systems.protective_stop_hold import ProtectiveStopHold
+from hrsf_drake.systems.external_torque_stop import ExternalTorqueStop
 from hrsf_drake.systems.human_motion import HumanMotion, mannequin_position_order
 from hrsf_drake.systems.protective_hull import ProtectiveHull
 from hrsf_drake.systems.safety_monitor import DangerModel, SafetyMonitor

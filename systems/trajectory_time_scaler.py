@@ -8,6 +8,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
+from hrsf_drake import timing
 from hrsf_drake.path_speed import MIN_PATH_SPEED, PathSpeedTable
 from hrsf_drake.screwing_path import GeometricPath
 from hrsf_drake.ssm_bounds import next_path_speed
@@ -101,7 +102,7 @@ class TrajectoryTimeScaler(LeafSystem):
     def braking_time(self) -> float:
         """The longest time (s) from a drop of the cap until s_dot has followed it (from s_dot = 1
         to 0; the braking bound down to a speed is `ssm_bounds.braking_bound`)."""
-        return 1.0 / self._a
+        return timing.braking_time(self._a)
 
     def speed_limit(self, s: float, cap: float, s_reach: float | None = None) -> float:
         """s_dot_lim for a robot that is at s now and can be at most at s_reach by the end of the

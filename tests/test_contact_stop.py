@@ -4,7 +4,6 @@ filter and latency) and its run log (hrsf_drake.contact_run_log)."""
 import json
 import math
 
-import numpy as np
 import pytest
 
 from hrsf_drake.body_regions import BodyRegion as R
@@ -13,7 +12,7 @@ from hrsf_drake.config_loading import ConfigError
 from hrsf_drake.contact_run_log import RunLog
 from hrsf_drake.contact_study import ContactStudyConfig, RunOutcome, load_contact_study
 from hrsf_drake.iso15066 import Contact
-from hrsf_drake.systems.torque_stop import ExternalTorqueStop
+from hrsf_drake.systems.external_torque_stop import ExternalTorqueStop
 
 
 def _stepper(stop):

@@ -10,8 +10,8 @@ from hypothesis import given, settings, strategies as st
 from hrsf_drake import cell_model, line_path
 from hrsf_drake.line_path import TrapezoidProfile, braking
 from hrsf_drake.screwing_path import PathPlanningError
-from hrsf_drake.systems.path_motion import StoppablePathMotion
-from hrsf_drake.systems.torque_stop import ExternalTorqueStop
+from hrsf_drake.systems.stoppable_path_motion import StoppablePathMotion
+from hrsf_drake.systems.external_torque_stop import ExternalTorqueStop
 
 GUESS = [-0.98, 0.80, 0.97, -1.31, -0.65, 1.36, 0.0]
 P_START = np.array([0.55, -0.25, 1.0])

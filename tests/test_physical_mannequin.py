@@ -12,7 +12,7 @@ from hrsf_drake.diagrams.robot_station import add_joint_controller, add_robot_pl
 from hrsf_drake.line_path import TrapezoidProfile
 from hrsf_drake.scenario import RobotConfig
 from hrsf_drake.systems.contact_monitor import REGIONS, ContactMonitor
-from hrsf_drake.systems.path_motion import StoppablePathMotion
+from hrsf_drake.systems.stoppable_path_motion import StoppablePathMotion
 
 # The TCP moves along +x at chest height into the chest of a mannequin facing the robot.
 LINE_START = np.array([0.83, 0.0, 1.35])

@@ -1,6 +1,6 @@
 import numpy as np
 
-from hrsf_drake.systems.protective_stop import ProtectiveStopHold
+from hrsf_drake.systems.protective_stop_hold import ProtectiveStopHold
 
 
 def _update(system, context):
