@@ -51,14 +51,14 @@ class StudySetup:
 def prepare_study(scenario: Scenario) -> StudySetup:
     path = plan_screwing_path(scenario.path, scenario.robot)
     geometric = path.geometric_path()
-    robot_model = make_robot_model(scenario.cell)
+    robot_model = make_robot_model(scenario.cell, scenario.robot.spec)
     spheres = robot_bounding_spheres(robot_model.plant, robot_model.scene_graph.model_inspector(),
                                      robot_model.model.robot)
     table = path_speed_table(robot_model.plant, RobotKinematics(robot_model.plant, spheres),
                              geometric, step=scenario.time_scaler.speed_table_step)
     context = robot_model.plant.CreateDefaultContext()
     X_WC = robot_model.plant.GetFrameByName("camera_mount").CalcPoseInWorld(context)
-    preset = preset_by_name(scenario.safety.speed_preset)
+    preset = preset_by_name(scenario.safety.speed_preset, scenario.robot.spec)
     return StudySetup(
         scenario=scenario, path=path, geometric_path=geometric, speed_table=table,
         robot_model=robot_model, spheres=spheres,

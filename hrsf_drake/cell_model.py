@@ -1,4 +1,5 @@
-"""The robot cell as a MultibodyPlant model: the iiwa with its screwdriver, welded into the cell.
+"""The robot cell as a MultibodyPlant model: a robot of the registry (`robots.py`, the iiwa by
+default) with its screwdriver, welded into the cell.
 
 One function adds the models to a plant, so that the simulation plant, the controller's plant and the
 path planner all see the same cell. Drake model code only: no Diagram is built here.
@@ -18,15 +19,16 @@ from pydrake.multibody.tree import ModelInstanceIndex
 
 from hrsf_drake import model_paths
 from hrsf_drake.cell_config import CellConfig, GuardConfig
+from hrsf_drake.robots import IIWA7, RobotSpec
 
-IIWA_BASE_FRAME = "iiwa_link_0"
-TCP_FRAME = "tcp"
+TCP_FRAME = "tcp"  # every robot's tool-centre point (robots.py)
 
 
 @dataclasses.dataclass(frozen=True)
 class CellModel:
     robot: ModelInstanceIndex  # the controlled robot
     cell: ModelInstanceIndex
+    spec: RobotSpec  # the registry's entry of the robot
 
 
 # Guard colours (RGBA) by kind.
@@ -71,32 +73,34 @@ def add_guards(plant: MultibodyPlant, cell: ModelInstanceIndex, guards) -> None:
             plant.RegisterCollisionGeometry(body, X_WG, shape, name, friction)
 
 
-def add_robot_and_cell(plant: MultibodyPlant, cell_config: CellConfig | None = None) -> CellModel:
-    """Parses the cell and the iiwa into `plant` (not finalized) and welds them in place.
+def add_robot_and_cell(plant: MultibodyPlant, cell_config: CellConfig | None = None,
+                       robot: RobotSpec = IIWA7) -> CellModel:
+    """Parses the cell and `robot` into `plant` (not finalized) and welds them in place.
 
-    The cell's root is welded to the world; the iiwa's link 0 to the cell's `robot_base` frame.
+    The cell's root is welded to the world; the robot's base frame to the cell's `robot_base`.
     The cell's guards (`cell_config.guards`; None: the default cell's) become geometry of the cell
     where the plant has a SceneGraph.
     """
     parser = Parser(plant)
     model_paths.configure_parser(parser)
     (cell,) = parser.AddModels(url=model_paths.CELL_URL)
-    (iiwa,) = parser.AddModels(url=model_paths.IIWA_URL)
+    (instance,) = parser.AddModels(url=robot.url)
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("cell", cell))
     plant.WeldFrames(plant.GetFrameByName("robot_base", cell),
-                     plant.GetFrameByName(IIWA_BASE_FRAME, iiwa))
+                     plant.GetFrameByName(robot.base_frame, instance))
     if plant.geometry_source_is_registered():
         add_guards(plant, cell, (cell_config or CellConfig()).guards)
-    return CellModel(robot=iiwa, cell=cell)
+    return CellModel(robot=instance, cell=cell, spec=robot)
 
 
-def make_control_plant(time_step: float = 0.0) -> tuple[MultibodyPlant, CellModel]:
-    """A finalized plant of the robot and the cell alone, for controllers and planners.
+def make_control_plant(time_step: float = 0.0,
+                       robot: RobotSpec = IIWA7) -> tuple[MultibodyPlant, CellModel]:
+    """A finalized plant of `robot` and the cell alone, for controllers and planners.
 
-    The cell is welded, so the plant's state is the iiwa's 7 positions and 7 velocities.
+    The cell is welded, so the plant's state is the robot's joint positions and velocities.
     """
     plant = MultibodyPlant(time_step)
-    model = add_robot_and_cell(plant)
+    model = add_robot_and_cell(plant, robot=robot)
     plant.Finalize()
     return plant, model
 
@@ -122,8 +126,9 @@ def standalone_plant() -> tuple[MultibodyPlant, SceneGraph]:
     return plant, scene_graph
 
 
-def make_robot_model(cell_config: CellConfig | None = None) -> RobotModel:
+def make_robot_model(cell_config: CellConfig | None = None,
+                     robot: RobotSpec = IIWA7) -> RobotModel:
     plant, scene_graph = standalone_plant()
-    model = add_robot_and_cell(plant, cell_config)
+    model = add_robot_and_cell(plant, cell_config, robot)
     plant.Finalize()
     return RobotModel(plant, scene_graph, model)

@@ -28,7 +28,7 @@ def measure_cycle_time(times: np.ndarray, q: np.ndarray, home: np.ndarray,
                        tolerance: float = HOME_TOLERANCE) -> CycleTime:
     """The paper's t_cycle: from leaving the home pose until being back in it, from a log.
 
-    `times` has N samples, `q` is N x 7 (or 7 x N) joint positions. Raises ValueError if the robot
+    `times` has N samples, `q` is N x n (or n x N) joint positions. Raises ValueError if the robot
     never left home. If it has not come back by the last sample, `returned_home` is False and `end`
     is the last sample's time.
     """

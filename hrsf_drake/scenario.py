@@ -15,6 +15,7 @@ from pathlib import Path
 from hrsf_drake.adversary import AdversaryConfig
 from hrsf_drake.cell_config import CellConfig
 from hrsf_drake.judge import MAX_PERIOD as JUDGE_MAX_PERIOD
+from hrsf_drake.robots import ROBOTS, RobotSpec, robot_spec
 from hrsf_drake.sensor_config import PerceptionConfig, ScannerConfig  # noqa: F401 (schema)
 from hrsf_drake.config_loading import load_typed, require
 
@@ -24,8 +25,10 @@ from hrsf_drake.config_loading import finite_positive as _finite_positive
 
 @dataclasses.dataclass
 class RobotConfig:
-    """The iiwa plant and its joint-space controller."""
+    """The robot (an entry of the registry in robots.py) and its joint-space controller."""
 
+    # The robot in the cell: a name of `robots.ROBOTS`.
+    model: str = "iiwa7"
     # MultibodyPlant discrete time step (s).
     time_step: float = 0.001
     # InverseDynamicsController gains, the same for every joint.
@@ -36,7 +39,14 @@ class RobotConfig:
     joint_speed_fraction: float = 0.8
     joint_acceleration_fraction: float = 0.8
 
+    @property
+    def spec(self) -> RobotSpec:
+        """The registry's entry of `model`."""
+        return robot_spec(self.model)
+
     def validate(self):
+        require(self.model in ROBOTS, "model",
+                f"unknown robot {self.model!r}; known robots: {sorted(ROBOTS)}")
         require(_finite_positive(self.time_step) and self.time_step <= 0.01, "time_step",
                 f"must be in (0, 0.01] s, got {self.time_step}")
         for name in ("kp", "kd"):
@@ -53,8 +63,8 @@ class PathConfig:
     """The screwing path: home, then above and onto each screw with a dwell, then home."""
 
     # Joint positions (rad) of the home pose, beside the engine block with the tool pointing down.
-    home: list[float] = dataclasses.field(
-        default_factory=lambda: [-0.8, 0.3, 0.0, -1.4, 0.0, 1.4, 0.0])
+    # None: the robot's own home pose (`robots.RobotSpec.home`).
+    home: typing.Optional[list[float]] = None
     # Names of the screw frames of the cell model, in the order they are tightened.
     screws: list[str] = dataclasses.field(
         default_factory=lambda: ["screw_1", "screw_2", "screw_3"])
@@ -64,8 +74,8 @@ class PathConfig:
     dwell: float = 4.0
 
     def validate(self):
-        require(len(self.home) == 7, "home", f"needs 7 joint positions, got {len(self.home)}")
-        require(all(math.isfinite(q) for q in self.home), "home", "joint positions must be finite")
+        require(self.home is None or all(math.isfinite(q) for q in self.home), "home",
+                "joint positions must be finite")
         require(len(self.screws) >= 1, "screws", "needs at least one screw frame")
         require(_finite_positive(self.approach_height) and self.approach_height <= 0.5,
                 "approach_height", f"must be in (0, 0.5] m, got {self.approach_height}")
@@ -302,6 +312,12 @@ class Scenario:
     simulation: SimulationConfig = dataclasses.field(default_factory=SimulationConfig)
     # The cell's guards (fences, walls, light curtains) and its coverage check (cell_config.py).
     cell: CellConfig = dataclasses.field(default_factory=CellConfig)
+
+    def validate(self):
+        joints = len(self.robot.spec.joints)
+        require(self.path.home is None or len(self.path.home) == joints, "path.home",
+                f"needs {joints} joint positions for robot {self.robot.model!r}, got "
+                f"{len(self.path.home or [])}")
 
 
 def load_scenario(*, filename: str | Path | None = None, scenario_name: str | None = None,

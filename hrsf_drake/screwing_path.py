@@ -24,7 +24,6 @@ from pydrake.solvers import Solve
 from pydrake.trajectories import PiecewisePolynomial
 
 from hrsf_drake import cell_model
-from hrsf_drake.robot_data import IIWA7_ACCELERATION_LIMITS
 from hrsf_drake.scenario import PathConfig, RobotConfig
 
 # Inverse kinematics tolerances: TCP position (m) and tool axis angle (rad).
@@ -43,7 +42,7 @@ class PathPlanningError(RuntimeError):
 @dataclasses.dataclass(frozen=True)
 class Waypoint:
     name: str
-    q: np.ndarray  # the iiwa's 7 joint positions (rad)
+    q: np.ndarray  # the robot's joint positions (rad)
     dwell: float = 0.0  # time (s) the robot rests here before moving on
 
 
@@ -62,7 +61,7 @@ class ScrewingPath:
         return sum(w.dwell for w in self.waypoints)
 
     def knots(self) -> tuple[np.ndarray, np.ndarray, list[str]]:
-        """Times (s), positions (7 x N) and names of the knots of the nominal trajectory.
+        """Times (s), positions (n x N) and names of the knots of the nominal trajectory.
 
         A dwell adds a second knot at the same position, `dwell` seconds later.
         """
@@ -169,15 +168,16 @@ def solve_tcp_ik(plant: MultibodyPlant, context, *, p_WT: np.ndarray, z_W: np.nd
     if not result.is_success():
         raise PathPlanningError(
             f"inverse kinematics found no joint positions for waypoint {name!r} (TCP at "
-            f"{np.round(p_WT, 3).tolist()} m): is the target within the iiwa's reach?")
+            f"{np.round(p_WT, 3).tolist()} m): is the target within the robot's reach?")
     return result.GetSolution(ik.q())
 
 
 def plan_screwing_path(path: PathConfig, robot: RobotConfig) -> ScrewingPath:
-    """Waypoints and segment durations of the screwing path, for the cell model."""
-    plant, _ = cell_model.make_control_plant()
+    """Waypoints and segment durations of the screwing path, for `robot.model` in the cell model."""
+    spec = robot.spec
+    plant, _ = cell_model.make_control_plant(robot=spec)
     context = plant.CreateDefaultContext()
-    home = np.asarray(path.home, dtype=float)
+    home = np.asarray(spec.home if path.home is None else path.home, dtype=float)
     lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
     if len(home) != len(lower):
         raise PathPlanningError(f"path.home: {len(home)} joint positions, the robot has "
@@ -201,7 +201,7 @@ def plan_screwing_path(path: PathConfig, robot: RobotConfig) -> ScrewingPath:
         q = above
     waypoints.append(Waypoint("home", home))
     velocity = plant.GetVelocityUpperLimits() * robot.joint_speed_fraction
-    acceleration = np.array(IIWA7_ACCELERATION_LIMITS) * robot.joint_acceleration_fraction
+    acceleration = np.array(spec.acceleration_limits) * robot.joint_acceleration_fraction
     durations = tuple(segment_duration(a.q, b.q, velocity, acceleration)
                       for a, b in zip(waypoints[:-1], waypoints[1:]))
     return ScrewingPath(tuple(waypoints), durations)

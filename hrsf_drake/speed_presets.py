@@ -4,8 +4,9 @@
   the real iiwa for the screwing task. It names six regions; the others (face, neck, back/shoulders,
   abdomen, pelvis) get the table's most restrictive value, 50 mm/s, so that an unnamed region never
   gets more speed than the table allows anywhere.
-- `iso`: derived from the ISO/TS 15066 formulas (`iso15066.allowed_speed`) for the authored iiwa and
-  its screwdriver, for quasi-static contact as the paper does (the more conservative limits).
+- `iso`: derived from the ISO/TS 15066 formulas (`iso15066.allowed_speed`) for the scenario's
+  authored robot (the iiwa by default) and its screwdriver, for quasi-static contact as the paper
+  does (the more conservative limits).
 - `simulated`: the simulated counterpart of the paper's table, measured by `sims/contact_forces.py`
   (the largest swept speed at which both contact experiments stay inside Table A.2) and committed
   as `models/presets/simulated_speeds.json` (`SIMULATED_PRESET_PATH`).
@@ -25,6 +26,7 @@ from pathlib import Path
 
 from hrsf_drake import iso15066, model_paths
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.robots import IIWA7, RobotSpec
 
 R = BodyRegion
 
@@ -142,12 +144,12 @@ def simulated_preset() -> SpeedPreset:
 PRESET_NAMES = ("paper", "iso", "simulated")
 
 
-def preset_by_name(name: str) -> SpeedPreset:
-    """A named preset, or a preset JSON file when `name` ends in .json."""
+def preset_by_name(name: str, robot: RobotSpec = IIWA7) -> SpeedPreset:
+    """A named preset, or a preset JSON file when `name` ends in .json; `iso` is `robot`'s."""
     if name == "paper":
         return paper_preset()
     if name == "iso":
-        return iso_preset()
+        return iso_preset(iso15066.pfl_robot(robot))
     if name == "simulated":
         return simulated_preset()
     if name.endswith(".json"):

@@ -133,7 +133,7 @@ class ClosedLoopWorker(LeafSystem):
         self._kinematics = RobotKinematics(robot.plant, spheres)
         self._spheres = spheres
         self._tcp = robot.plant.GetFrameByName(TCP_FRAME)
-        self._iiwa = robot.model.robot
+        self._robot_instance = robot.model.robot
         self._seed_index = self.DeclareAbstractParameter(AbstractValue.Make(int(seed)))
         n_robot = robot.plant.num_positions(robot.model.robot)
         self._robot_port = self.DeclareVectorInputPort("robot_state", 2 * n_robot)
@@ -229,8 +229,8 @@ class ClosedLoopWorker(LeafSystem):
         J = plant.CalcJacobianTranslationalVelocity(
             plant_context, JacobianWrtVariable.kV, self._tcp, np.zeros(3), world, world)
         v = self._robot_port.Eval(context)[self._robot_port.size() // 2:]
-        J_iiwa = np.array([plant.GetVelocitiesFromArray(self._iiwa, row) for row in J])
-        return float(np.linalg.norm(J_iiwa @ v))
+        J_robot = np.array([plant.GetVelocitiesFromArray(self._robot_instance, row) for row in J])
+        return float(np.linalg.norm(J_robot @ v))
 
     def _lunges(self, context, x: np.ndarray, t: float) -> bool:
         """Whether a lunge worker standing outside S_p steps in now: while the tool moves (no

@@ -25,7 +25,7 @@ class ProtectiveHull(LeafSystem):
         - hull
         - capsules
 
-    - ``robot_position`` (7): the measured joint positions q.
+    - ``robot_position`` (n): the measured joint positions q.
     - ``hull`` (6): the paper's cuboid P_q^R = (x_min, x_max, y_min, y_max, z_min, z_max) in W
       enclosing every robot link and the tool, grown by `margin` (m).
     - ``capsules`` (abstract): the tighter per-link option, a tuple (p_A, p_B, radius) of arrays

@@ -13,6 +13,7 @@ import pytest
 from hypothesis import given, strategies as st
 
 from hrsf_drake import iso15066 as iso
+from hrsf_drake.iso15066 import cli as iso15066_cli
 from hrsf_drake.body_regions import BodyRegion as R
 
 # reference_numbers.md section 1: (area number, region, p_QS N/cm^2)
@@ -176,7 +177,7 @@ def test_allowed_speed_picks_the_binding_limit():
 def _run_cli(*args):
     out = io.StringIO()
     with redirect_stdout(out):
-        assert iso.main(list(args)) == 0
+        assert iso15066_cli.main(list(args)) == 0
     return out.getvalue()
 
 

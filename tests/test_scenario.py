@@ -29,6 +29,7 @@ def test_layers_file_then_name_then_text():
 
 @pytest.mark.parametrize("text, field", [
     ("{robot: {kpp: 3}}", "robot.kpp"),
+    ("{robot: {model: ur10}}", "robot.model"),
     ("{pathh: {}}", "pathh"),
     ("{path: {dwell: fast}}", "path.dwell"),
     ("{path: {home: [0, 0, a, 0, 0, 0, 0]}}", r"path.home\[2\]"),

@@ -8,23 +8,22 @@ source tags in the comments below (S-A, S-B, ...) are that file's.
 Units: force F in N, pressure p in N/cm^2, contact area A in cm^2 (so p*A is in N), effective spring
 constant k in N/mm (converted to N/m inside the formulas), masses in kg, speeds in m/s, energy in J.
 
-Run `python -m hrsf_drake.iso15066` for the table of regions with their allowed speeds for the
-authored iiwa (`--json` for machine-readable output).
+Run `python -m hrsf_drake.iso15066` for the table of regions with their allowed speeds for an
+authored robot (`--robot`, default the iiwa; `--json` for machine-readable output); the command line
+lives in `iso15066/cli.py` (`__main__.py` runs it).
 
 Plain Python: no Drake.
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import enum
-import json
 import math
-import sys
 
 from hrsf_drake import robot_data
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.robots import IIWA7, RobotSpec
 
 R = BodyRegion
 
@@ -147,7 +146,7 @@ def body_area(number: int) -> BodyArea:
     raise ValueError(f"Table A.2 has body areas 1 to {len(TABLE_A2_AREAS)}, not {number}")
 
 
-def _transient_factor(region: BodyRegion) -> float:
+def transient_factor(region: BodyRegion) -> float:
     """The factor from quasi-static to transient limits; 1 where only quasi-static limits apply."""
     if region in TRANSIENT_NOT_PERMITTED or region in QUASI_STATIC_ONLY:
         return 1.0
@@ -161,7 +160,7 @@ def force_limit(region: BodyRegion, contact: Contact) -> float:
     is the quasi-static one; `transient_permitted` tells the caller that such contact must be avoided.
     """
     force = TABLE_A2_FORCE_QS[region]
-    return force * (_transient_factor(region) if contact is Contact.TRANSIENT else 1.0)
+    return force * (transient_factor(region) if contact is Contact.TRANSIENT else 1.0)
 
 
 def pressure_limit(region: BodyRegion, contact: Contact, area_number: int | None = None) -> float:
@@ -174,7 +173,7 @@ def pressure_limit(region: BodyRegion, contact: Contact, area_number: int | None
             raise ValueError(f"body area {area_number} ({area.name}) is in {area.region.value}, "
                              f"not {region.value}")
         pressure = area.pressure_qs
-    return pressure * (_transient_factor(region) if contact is Contact.TRANSIENT else 1.0)
+    return pressure * (transient_factor(region) if contact is Contact.TRANSIENT else 1.0)
 
 
 def transient_permitted(region: BodyRegion) -> bool:
@@ -255,10 +254,15 @@ class PflRobot:
         return robot_effective_mass(self.moving_mass, self.payload)
 
 
+def pfl_robot(robot: RobotSpec, contact_area: float = REFERENCE_CONTACT_AREA) -> PflRobot:
+    """An authored robot with its tool, as PFL sees it (m_R = M/2 + m_L, masses from its URDF)."""
+    return PflRobot(moving_mass=robot_data.moving_mass(robot), payload=robot_data.payload(robot),
+                    contact_area=contact_area)
+
+
 def iiwa_pfl_robot(contact_area: float = REFERENCE_CONTACT_AREA) -> PflRobot:
     """The authored iiwa with its screwdriver, as PFL sees it (m_R = M/2 + m_L)."""
-    return PflRobot(moving_mass=robot_data.iiwa_moving_mass(), payload=robot_data.iiwa_payload(),
-                    contact_area=contact_area)
+    return pfl_robot(IIWA7, contact_area)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -301,98 +305,3 @@ def allowed_speeds(robot: PflRobot, region: BodyRegion) -> dict[Contact, SpeedLi
     """The allowed quasi-static and transient speeds of `robot` against `region`."""
     return {contact: allowed_speed(robot, region, contact) for contact in Contact}
 
-
-# --- the command line ---
-
-def region_table(robot: PflRobot) -> list[dict]:
-    """Every region with its areas, limits, Table A.3 values and allowed speeds, as plain data."""
-    rows = []
-    for region in BodyRegion:
-        speeds = allowed_speeds(robot, region)
-        rows.append({
-            "region": region.value,
-            "title": region.title,
-            "label": region.label,
-            "areas": [
-                {"number": a.number, "name": a.name, "pressure_qs_n_per_cm2": a.pressure_qs,
-                 "pressure_transient_n_per_cm2": a.pressure_qs * _transient_factor(region)}
-                for a in areas_of(region)],
-            "force_qs_n": force_limit(region, Contact.QUASI_STATIC),
-            "force_transient_n": force_limit(region, Contact.TRANSIENT),
-            "pressure_qs_min_n_per_cm2": pressure_limit(region, Contact.QUASI_STATIC),
-            "transient_permitted": transient_permitted(region),
-            "spring_constant_n_per_mm": TABLE_A3[region].spring_constant,
-            "effective_mass_kg": TABLE_A3[region].effective_mass,
-            "reduced_mass_kg": speeds[Contact.QUASI_STATIC].reduced_mass,
-            "speeds": {
-                contact.value: {
-                    "speed_m_per_s": s.speed, "binding": s.binding,
-                    "speed_for_force_m_per_s": s.speed_for_force,
-                    "speed_for_pressure_m_per_s": s.speed_for_pressure,
-                    "permitted": s.permitted}
-                for contact, s in speeds.items()},
-        })
-    return rows
-
-
-def format_region_table(robot: PflRobot) -> str:
-    lines = [
-        f"ISO/TS 15066 PFL speeds for M = {robot.moving_mass:.3f} kg, m_L = {robot.payload:.3f} kg "
-        f"(m_R = M/2 + m_L = {robot.effective_mass:.3f} kg), contact area A = "
-        f"{robot.contact_area:g} cm^2",
-        "",
-        f"{'region':<16}{'areas':>6}{'F_QS':>7}{'p_QS':>7}{'k':>6}{'m_H':>6}{'mu':>7}"
-        f"{'v_QS m/s':>10} {'(binds)':<10}{'v_T m/s':>9} {'(binds)':<10}",
-        f"{'':<16}{'':>6}{'N':>7}{'N/cm2':>7}{'N/mm':>6}{'kg':>6}{'kg':>7}",
-    ]
-    for row in region_table(robot):
-        qs = row["speeds"][Contact.QUASI_STATIC.value]
-        tr = row["speeds"][Contact.TRANSIENT.value]
-        transient = (f"{tr['speed_m_per_s']:>9.3f} ({tr['binding']})" if tr["permitted"]
-                     else f"{'n/a':>9} (not permitted)")
-        lines.append(
-            f"{row['region']:<16}{len(row['areas']):>6}{row['force_qs_n']:>7.0f}"
-            f"{row['pressure_qs_min_n_per_cm2']:>7.0f}{row['spring_constant_n_per_mm']:>6.0f}"
-            f"{row['effective_mass_kg']:>6.1f}{row['reduced_mass_kg']:>7.3f}"
-            f"{qs['speed_m_per_s']:>10.3f} ({qs['binding']:<8}){transient}")
-    lines += [
-        "",
-        "p_QS is the smallest quasi-static pressure of the region's areas; v = min(F, pA)/sqrt(mu k).",
-        "Transient limits are 2x the quasi-static ones; the neck keeps its quasi-static limits, and",
-        "transient contact with the skull, forehead and face is not permitted (clause A.3.2).",
-    ]
-    return "\n".join(lines)
-
-
-def main(argv: list[str] | None = None) -> int:
-    default = iiwa_pfl_robot()  # the authored iiwa 7 R800 with its screwdriver (models/iiwa7/iiwa7.urdf)
-    parser = argparse.ArgumentParser(
-        prog="python -m hrsf_drake.iso15066",
-        description="ISO/TS 15066 body regions with the allowed PFL speeds for a robot.")
-    parser.add_argument("--moving_mass", "--moving-mass", type=float, default=default.moving_mass,
-                        help="M, total mass of the robot's moving parts in kg "
-                             "(default: the authored iiwa, %(default).4f)")
-    parser.add_argument("--payload", type=float, default=default.payload,
-                        help="m_L, effective payload in kg (default: the screwdriver, %(default)g)")
-    parser.add_argument("--contact_area", "--contact-area", type=float, default=default.contact_area,
-                        help="A, contact area in cm^2 (default %(default)g)")
-    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    args = parser.parse_args(argv)
-    try:
-        robot = PflRobot(args.moving_mass, args.payload, args.contact_area)
-    except ValueError as e:
-        parser.error(str(e))
-    if args.json:
-        json.dump({"robot": {"moving_mass_kg": robot.moving_mass, "payload_kg": robot.payload,
-                             "effective_mass_kg": robot.effective_mass,
-                             "contact_area_cm2": robot.contact_area},
-                   "transient_multiplier": TRANSIENT_MULTIPLIER,
-                   "regions": region_table(robot)}, sys.stdout, indent=2)
-        print()
-    else:
-        print(format_region_table(robot))
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
