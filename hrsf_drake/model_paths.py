@@ -13,6 +13,7 @@ from pathlib import Path
 PACKAGE_NAME = "hrsf_models"
 
 IIWA_URL = f"package://{PACKAGE_NAME}/iiwa7/iiwa7.urdf"
+UR5E_URL = f"package://{PACKAGE_NAME}/ur5e/ur5e.urdf"
 CELL_URL = f"package://{PACKAGE_NAME}/cell/cell.urdf"
 MANNEQUIN_URL = f"package://{PACKAGE_NAME}/mannequin/mannequin.urdf"
 

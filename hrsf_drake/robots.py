@@ -57,7 +57,25 @@ IIWA7 = RobotSpec(
     home=(-0.8, 0.3, 0.0, -1.4, 0.0, 1.4, 0.0),
 )
 
-ROBOTS: dict[str, RobotSpec] = {spec.name: spec for spec in (IIWA7,)}
+UR5E = RobotSpec(
+    name="ur5e",
+    url=model_paths.UR5E_URL,
+    base_frame="ur5e_base_link",
+    moving_links=("ur5e_shoulder_link", "ur5e_upper_arm_link", "ur5e_forearm_link",
+                  "ur5e_wrist_1_link", "ur5e_wrist_2_link", "ur5e_wrist_3_link"),
+    tool_link="tool",
+    joints=("ur5e_shoulder_pan_joint", "ur5e_shoulder_lift_joint", "ur5e_elbow_joint",
+            "ur5e_wrist_1_joint", "ur5e_wrist_2_joint", "ur5e_wrist_3_joint"),
+    acceleration_limits=(1.4,) * 6,
+    acceleration_source=(
+        "Universal Robots publishes no joint acceleration limits; 1.4 rad/s^2, the default joint "
+        "acceleration of URScript's movej (URScript manual), a conservative choice (PolyScope "
+        "allows more)"),
+    home=(0.0, -1.5707963267948966, 1.5707963267948966, -1.5707963267948966,
+          -1.5707963267948966, 0.0),
+)
+
+ROBOTS: dict[str, RobotSpec] = {spec.name: spec for spec in (IIWA7, UR5E)}
 
 
 def robot_spec(name: str) -> RobotSpec:
