@@ -71,8 +71,9 @@ UR5E = RobotSpec(
         "Universal Robots publishes no joint acceleration limits; 1.4 rad/s^2, the default joint "
         "acceleration of URScript's movej (URScript manual), a conservative choice (PolyScope "
         "allows more)"),
-    home=(0.0, -1.5707963267948966, 1.5707963267948966, -1.5707963267948966,
-          -1.5707963267948966, 0.0),
+    # Beside the engine block with the tool pointing down: the TCP where the iiwa's home puts it,
+    # (0.368, -0.379, 1.135) m, by inverse kinematics from UR's elbow-up pose turned to the block.
+    home=(2.086, -1.517, 1.369, -1.425, -1.571, 0.0),
 )
 
 ROBOTS: dict[str, RobotSpec] = {spec.name: spec for spec in (IIWA7, UR5E)}

@@ -15,6 +15,17 @@ iso_speeds:
   safety:
     speed_preset: iso
 
+# The same cell and task with a Universal Robots UR5e (models/ur5e/, the registry entry in
+# hrsf_drake/robots.py) on the iiwa's base frame: its home pose (beside the engine block, tool down)
+# and the three screws are within its 850 mm reach. The speed caps are the ISO/TS 15066 formula
+# speeds from the UR5e's own masses: the paper's table was measured on the iiwa.
+#   python sims/screwing.py --scenario_name ur5e --quick
+ur5e:
+  robot:
+    model: ur5e
+  safety:
+    speed_preset: iso
+
 # A worker who sits at the engine block.
 sitting:
   human:

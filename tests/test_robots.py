@@ -50,3 +50,33 @@ def test_the_scenario_home_must_fit_the_robot():
     with pytest.raises(ConfigError, match=r"path.home: needs 7 joint positions for robot 'iiwa7'"):
         load_scenario(scenario_text="{path: {home: [0, 0, 0, 0, 0, 0]}}")
     assert load_scenario().path.home is None  # the robot's own home pose
+
+
+def test_the_ur5e_scenario_plans_within_its_reach_with_its_own_limits_and_speeds():
+    from pathlib import Path
+    from hrsf_drake.diagrams.study_setup import prepare_study
+    from hrsf_drake.robots import UR5E
+    from hrsf_drake.screwing_path import segment_duration
+    from hrsf_drake.speed_presets import iso_preset
+    scenarios = Path(__file__).resolve().parents[1] / "sims" / "scenarios.yaml"
+    scenario = load_scenario(filename=scenarios, scenario_name="ur5e")
+    setup = prepare_study(scenario)
+    plant, model = setup.robot_model.plant, setup.robot_model.model
+    assert model.spec is UR5E and plant.num_positions(model.robot) == 6
+    np.testing.assert_array_equal(setup.path.home, UR5E.home)
+    context = plant.CreateDefaultContext()
+    for waypoint in setup.path.waypoints:
+        assert waypoint.q.shape == (6,)
+        if waypoint.name.startswith("screw_"):
+            plant.SetPositions(context, model.robot, waypoint.q)
+            p_WT = plant.GetFrameByName(cell_model.TCP_FRAME).CalcPoseInWorld(context).translation()
+            p_WS = plant.GetFrameByName(waypoint.name).CalcPoseInWorld(context).translation()
+            assert np.linalg.norm(p_WT - p_WS) < 2e-4, waypoint.name
+    fraction = scenario.robot
+    first = segment_duration(setup.path.waypoints[0].q, setup.path.waypoints[1].q,
+                             plant.GetVelocityUpperLimits() * fraction.joint_speed_fraction,
+                             np.array(UR5E.acceleration_limits) * fraction.joint_acceleration_fraction)
+    assert setup.path.segment_durations[0] == pytest.approx(first)
+    # The `iso` preset of a UR5e scenario is the UR5e's, not the iiwa's.
+    assert dict(setup.preset.speeds) == dict(iso_preset(iso15066.pfl_robot(UR5E)).speeds)
+    assert dict(setup.preset.speeds) != dict(iso_preset().speeds)
