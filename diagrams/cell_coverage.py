@@ -9,7 +9,6 @@ safety_off need none.
 
 from __future__ import annotations
 
-import copy
 import math
 import warnings
 
@@ -17,7 +16,6 @@ import numpy as np
 
 from hrsf_drake import coverage
 from hrsf_drake.diagrams.ssm_terms import hull_boxes
-from hrsf_drake.scenario import Scenario
 
 
 def _hull_rectangles(setup) -> np.ndarray:
@@ -115,27 +113,3 @@ def check_diagram_coverage(setup, parts) -> None:
         if setup.scenario.cell.enforce_coverage:
             raise
         warnings.warn(f"cell.enforce_coverage is false, running anyway: {e}", stacklevel=2)
-
-
-def study_coverage_maps(scenario: Scenario, methods=None) -> list[coverage.CoverageMap]:
-    """The maps of the camera (the HRSF oracle with the largest S_p) and the laser scanner."""
-    from hrsf_drake.diagrams.approaches import parse_method
-    from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
-
-    scenario = copy.deepcopy(scenario)
-    scenario.cell.enforce_coverage = False  # draw what fails, too
-    setup = prepare_study(scenario)
-    names = methods or ["oracle_body_recognition", "oracle_body_segmentation",
-                        "oracle_pose_estimation", "oracle_body_part_segmentation",
-                        "laser_scanner"]
-    maps = []
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        for name in names:
-            maps.append(coverage_map(setup, build_hrsf_screwing_diagram(setup,
-                                                                        parse_method(name))))
-    camera = [m for m in maps if m.monitored is not None and m.monitored.sensor == "camera"]
-    others = [m for m in maps if m not in camera]
-    if methods is None and camera:
-        camera = [max(camera, key=lambda m: m.protective_distance)]
-    return camera + others

@@ -1,4 +1,4 @@
-"""Coverage of the cell (hrsf_drake/coverage.py, diagrams/cell_coverage.py): the monitored, guarded
+"""Coverage of the cell (hrsf_drake/coverage/, diagrams/cell_coverage.py, diagrams/coverage_maps.py): the monitored, guarded
 and reachable floor, the S_p envelope and the study's refusal of a blind spot."""
 
 import math
@@ -146,7 +146,7 @@ def test_guard_schema_errors_name_the_field():
 @pytest.mark.parametrize("name", ["default", "paper", "iso_speeds", "sitting", "quick",
                                   "measured", "fast_perception", "contact"])
 def test_every_named_scenario_is_covered(name):
-    from hrsf_drake.diagrams.cell_coverage import study_coverage_maps
+    from hrsf_drake.diagrams.coverage_maps import study_coverage_maps
     for m in study_coverage_maps(load_scenario(filename=SCENARIOS, scenario_name=name)):
         coverage.check_coverage(m)
         assert m.envelope.any() and m.monitored.monitored.any()
@@ -165,7 +165,7 @@ def test_the_blind_spot_scenario_is_refused_by_the_study():
 
 
 def test_a_hole_in_the_default_cells_fence_is_found():
-    from hrsf_drake.diagrams.cell_coverage import study_coverage_maps
+    from hrsf_drake.diagrams.coverage_maps import study_coverage_maps
     guards = default_guards()
     guards[1].end = [0.0, 2.0]  # the left fence stops beside the robot
     scenario = load_scenario(filename=SCENARIOS, scenario_name="quick")
@@ -176,12 +176,14 @@ def test_a_hole_in_the_default_cells_fence_is_found():
 
 
 def test_the_cli_writes_a_png(tmp_path):
+    from hrsf_drake.diagrams.coverage_maps import main
+
     out = tmp_path / "map.png"
-    assert coverage.main(["--scenario_name", "quick", "--out", str(out)]) == 0
+    assert main(["--scenario_name", "quick", "--out", str(out)]) == 0
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     out = tmp_path / "blind.png"
-    assert coverage.main(["--scenario_name", "quick", "--scenario_text", BLIND_SPOT,
-                          "--out", str(out)]) == 1
+    assert main(["--scenario_name", "quick", "--scenario_text", BLIND_SPOT,
+                 "--out", str(out)]) == 1
     assert out.is_file()
 
 

@@ -8,7 +8,8 @@ import pytest
 from conftest import ROOT
 from hrsf_drake import iso13855
 from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
-from hrsf_drake.diagrams.ssm_terms import limiting_slot_terms, main
+from hrsf_drake.diagrams.ssm_explain import main
+from hrsf_drake.diagrams.ssm_terms import limiting_slot_terms
 from hrsf_drake.keypoint_radius import keypoint_radii
 from hrsf_drake.mannequin import make_mannequin_model
 from hrsf_drake.perception.error_model import paper_errors

@@ -33,9 +33,7 @@ models: `hrsf_drake.diagrams.cell_coverage`).
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import sys
 
 import numpy as np
 
@@ -219,44 +217,3 @@ def _first_uncovered(coverage: CoverageMap, bad: np.ndarray) -> tuple[int, int, 
     d = np.where(entry if entry.any() else bad, coverage.hull_distance, np.inf)
     i, j = np.unravel_index(np.argmin(d), d.shape)
     return int(i), int(j), where
-
-
-def main(argv: list[str] | None = None) -> int:
-    from pathlib import Path
-
-    from hrsf_drake.config_loading import ConfigError, add_scenario_arguments, chosen_scenario_name
-    from hrsf_drake.diagrams.cell_coverage import study_coverage_maps
-    from hrsf_drake.scenario import load_scenario
-
-    parser = argparse.ArgumentParser(description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    # The study's scenarios (sims/scenarios.yaml of the repository).
-    add_scenario_arguments(parser, default_file=Path(__file__).resolve().parents[1] / "sims" /
-                           "scenarios.yaml", default_name="default", quick_name="quick")
-    parser.add_argument("--quick", action="store_true", help="the quick scenario")
-    parser.add_argument("--out", default="coverage_map.png", help="PNG (%(default)s)")
-    args = parser.parse_args(argv)
-    try:
-        scenario = load_scenario(filename=args.scenario_file,
-                                 scenario_name=chosen_scenario_name(args),
-                                 scenario_text=args.scenario_text)
-        maps = study_coverage_maps(scenario)
-    except (ConfigError, ValueError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    from hrsf_drake.coverage_plot import plot_coverage
-    plot_coverage(maps, args.out, title=f"coverage of {chosen_scenario_name(args) or 'scenario'}")
-    failed = 0
-    for m in maps:
-        try:
-            check_coverage(m)
-            print(f"{m.approach}: covered (S_p {m.protective_distance:.2f} m)")
-        except CoverageError as e:
-            failed += 1
-            print(f"{m.approach}: REFUSED: {e}")
-    print(f"map written to {args.out}")
-    return 1 if failed else 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

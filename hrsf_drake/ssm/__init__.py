@@ -133,9 +133,3 @@ def protective_distance(*, latency: float, robot_latency: float, robot_speed: fl
         z_r=position_uncertainty(robot_uncertainty),
     )
 
-
-if __name__ == "__main__":
-    import sys
-
-    from hrsf_drake.diagrams.ssm_terms import main
-    sys.exit(main())
