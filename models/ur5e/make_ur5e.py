@@ -16,10 +16,11 @@ mounted on it exactly as on the iiwa (link `tool`, 1.0 kg, TCP frame `tcp` 0.21 
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
+
+from hrsf_drake.models.generated_file import generator_main
 
 URDF_PATH = Path(__file__).resolve().parent / "ur5e.urdf"
 
@@ -220,22 +221,8 @@ def make_urdf() -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--check", action="store_true",
-                        help="exit 1 if ur5e.urdf differs from the generated text")
-    parser.add_argument("--output", type=Path, default=URDF_PATH)
-    args = parser.parse_args(argv)
-    text = make_urdf()
-    if args.check:
-        current = args.output.read_text() if args.output.is_file() else None
-        if current != text:
-            print(f"{args.output} is out of date; run {Path(__file__).name}", file=sys.stderr)
-            return 1
-        return 0
-    args.output.write_text(text)
-    print(f"wrote {args.output}")
-    return 0
-
+    return generator_main(argv, description=__doc__.splitlines()[0], output=URDF_PATH,
+                          make_text=make_urdf, generator=Path(__file__).name)
 
 if __name__ == "__main__":
     sys.exit(main())
