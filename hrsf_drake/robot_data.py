@@ -2,7 +2,7 @@
 
 The masses live in each robot's URDF (`robots.RobotSpec.url`) and nowhere else: this module reads
 them with the standard library's XML parser (no Drake), so that the ISO core and its command line
-can use them. The `iiwa_*` functions are the authored iiwa's (the default robot).
+can use them.
 
 Plain Python: no Drake.
 """
@@ -14,7 +14,7 @@ import functools
 import xml.etree.ElementTree as ET
 
 from hrsf_drake import model_paths
-from hrsf_drake.robots import IIWA7, RobotSpec
+from hrsf_drake.robots import RobotSpec
 
 
 @dataclasses.dataclass(frozen=True)
@@ -68,18 +68,3 @@ def payload(robot: RobotSpec) -> float:
     if robot.tool_link not in masses:
         raise ValueError(f"{robot.url} has no inertial mass for the tool link {robot.tool_link!r}")
     return masses[robot.tool_link]
-
-
-def iiwa_joints() -> tuple[UrdfJoint, ...]:
-    """The authored iiwa's seven revolute joints."""
-    return joints(IIWA7)
-
-
-def iiwa_moving_mass() -> float:
-    """M of the authored iiwa: links 1 to 7 (kg), without the tool."""
-    return moving_mass(IIWA7)
-
-
-def iiwa_payload() -> float:
-    """m_L of the authored iiwa: the screwdriver's mass (kg)."""
-    return payload(IIWA7)

@@ -12,6 +12,7 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 
 from hrsf_drake import cell_model, iso15066, model_paths, robot_data
 from hrsf_drake.body_regions import ROBOT_LABEL_LIMIT
+from hrsf_drake.robots import IIWA7
 from hrsf_drake.scene_geometry import body_geometries, instance_geometries
 
 # Reference table 4.2: position limit (deg), max speed (deg/s), max torque (Nm) per axis, iiwa 7.
@@ -79,7 +80,7 @@ def test_joint_limits_match_the_reference_table(iiwa_plant):
         assert lower[i] == pytest.approx(-math.radians(q_deg), abs=1e-4)
         assert speed[i] == pytest.approx(math.radians(v_deg), abs=1e-4)
         assert effort[i] == pytest.approx(tau)
-    joints = robot_data.iiwa_joints()
+    joints = robot_data.joints(IIWA7)
     assert [j.effort for j in joints] == [t for _, _, t in REFERENCE_LIMITS]
 
 
@@ -87,9 +88,9 @@ def test_masses_and_the_stated_moving_mass(iiwa_plant):
     plant, iiwa = iiwa_plant
     masses = [plant.GetBodyByName(f"iiwa_link_{i}").default_mass() for i in range(1, 8)]
     assert masses == pytest.approx(REFERENCE_MASSES)
-    assert robot_data.iiwa_moving_mass() == pytest.approx(sum(masses))
-    assert robot_data.iiwa_moving_mass() == pytest.approx(15.2233)
-    assert robot_data.iiwa_payload() == plant.GetBodyByName("tool").default_mass() == 1.0
+    assert robot_data.moving_mass(IIWA7) == pytest.approx(sum(masses))
+    assert robot_data.moving_mass(IIWA7) == pytest.approx(15.2233)
+    assert robot_data.payload(IIWA7) == plant.GetBodyByName("tool").default_mass() == 1.0
     robot = iso15066.iiwa_pfl_robot()
     assert robot.effective_mass == pytest.approx(15.2233 / 2 + 1.0)
     # The URDF states the same numbers in its header.
