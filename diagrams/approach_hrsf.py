@@ -12,12 +12,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from hrsf_drake import ssm
-from hrsf_drake.camera_config import CameraConfig, DepthNoiseConfig
 from hrsf_drake.perception.methods import Method, MethodPreset
 from hrsf_drake.presence import default_exit_margin
 from hrsf_drake.safety_methods import ORACLE_PREFIX, SafetyKind, SafetyMethod
@@ -40,10 +38,10 @@ from hrsf_drake.timing import network_sensing, oracle_processing_time, perceptio
 def _add_oracle_perception(inputs: ApproachInputs, preset: MethodPreset):
     """The ground-truth perception of the method; returns it and its worst-case sensing latency."""
     builder, setup, scenario = inputs.builder, inputs.setup, inputs.scenario
-    fov = np.radians(scenario.perception.fov_deg)
+    fov = scenario.perception.fov_radians()
     perception = builder.AddNamedSystem("perception", OraclePerception(
         method=inputs.method.perception, mannequin=setup.mannequin,
-        camera=CameraView(setup.X_WC, fov[0], fov[1]),
+        camera=CameraView(setup.X_WC, fov[0], fov[1], scenario.perception.camera.depth_max),
         frame_period=1.0 / scenario.perception.fps,
         processing_time=oracle_processing_time(preset.max_latency, scenario.safety.plc_delay),
         error=OracleErrorModel(error_distribution(inputs.method, preset, scenario),
@@ -61,8 +59,7 @@ def _add_network_perception(builder: DiagramBuilder, robot: RobotPlant, method: 
     the worst-case sensing latency: the measured preset's t_Lat-Max without
     t_Adj (a frame that takes longer reaches the limiter stale and gives the restrictive speed)."""
     config = scenario.perception
-    camera = add_camera(builder, robot.plant, robot.scene_graph, CameraConfig(
-        fps=config.fps, depth_noise=DepthNoiseConfig(enabled=config.depth_noise)))
+    camera = add_camera(builder, robot.plant, robot.scene_graph, config.camera)
     perception = add_perception(builder, robot.plant, camera, method.perception,
                                 latency=config.model_latency, threads=config.threads,
                                 known=(robot.model.robot, robot.model.cell), name="perception",

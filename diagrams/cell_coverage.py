@@ -34,7 +34,7 @@ def _grid(setup) -> coverage.FloorGrid:
 def camera_area(setup) -> coverage.MonitoredArea:
     """The floor cells the cell's camera monitors (the perception's colour field of view)."""
     grid = _grid(setup)
-    fov = np.radians(setup.scenario.perception.fov_deg)
+    fov = setup.scenario.perception.fov_radians()
     return coverage.MonitoredArea(grid, coverage.camera_monitored(
         grid, setup.X_WC.GetAsMatrix4(), fov[0], fov[1]), "camera")
 

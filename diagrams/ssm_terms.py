@@ -20,7 +20,6 @@ import numpy as np
 from hrsf_drake import iso13855, ssm, ssm_bounds
 from hrsf_drake.timing import robot_reaction_time
 from hrsf_drake.body_slots import NUM_SLOTS, SLOT_NAMES, WHOLE_BODY, region_of_slot
-from hrsf_drake.camera_config import CameraConfig, CameraIntrinsics
 from hrsf_drake.hull import cuboid_from_spheres
 from hrsf_drake.keypoint_radius import keypoint_radii
 from hrsf_drake.mannequin import make_mannequin_model
@@ -148,7 +147,7 @@ def ssm_terms(setup, method: SafetyMethod, preset: MethodPreset, timing) -> SsmT
         robot_uncertainty=z_r, stopping_distance=tuple(s_s))
 
     # C: ISO 13855 with d = two pixels' footprint at the farthest range that matters.
-    intrinsics = CameraIntrinsics.from_config(CameraConfig())
+    intrinsics = setup.scenario.perception.camera.intrinsics()
     focal = min(intrinsics.fx, intrinsics.fy)
     if safety.intrusion_distance is not None:
         c = safety.intrusion_distance

@@ -10,7 +10,13 @@ import dataclasses
 import math
 import typing
 
+from hrsf_drake.camera_config import CameraConfig, DepthNoiseConfig
 from hrsf_drake.config_loading import finite_positive as _finite_positive, require
+
+
+def _loop_camera() -> CameraConfig:
+    """The cell's RGB-D camera as the loop runs it: the D435i-like defaults with its depth noise on."""
+    return CameraConfig(depth_noise=DepthNoiseConfig(enabled=True))
 
 
 @dataclasses.dataclass
@@ -18,10 +24,11 @@ class PerceptionConfig:
     """The perception methods: as the oracle stands in for them (systems/oracle_perception.py), and
     the trained networks in the loop (systems/perception.py)."""
 
-    # Camera frame rate (frames/s); the D435i's colour stream runs at 30 fps.
-    fps: float = 30.0
-    # Full field of view (deg) of the colour image the methods see (D435i RGB: 69.4 x 42.5).
-    fov_deg: list[float] = dataclasses.field(default_factory=lambda: [69.4, 42.5])
+    # The cell's RGB-D camera (camera_config.py): one configuration for the renderer the networks
+    # see and the oracle's view and frame rate alike (its intrinsics give the field of view:
+    # 68.98 x 42.5 deg at the default 424 x 240, square pixels; D435i colour: 69 +- 1 x 42 +- 1).
+    # Its `depth_noise` is the D435i's depth noise and holes for the networks in the loop.
+    camera: CameraConfig = dataclasses.field(default_factory=_loop_camera)
     # Scale factors on every method preset's latency t_Lat-Max and error bound (1: the paper's), to
     # ask what faster or more accurate perception would buy.
     latency_scale: float = 1.0
@@ -39,8 +46,6 @@ class PerceptionConfig:
     # The networks in the loop: their per-frame latency, measured (None: t_Cap of one frame plus
     # the real inference and 3D-extraction wall time of each frame) or configured (s).
     model_latency: typing.Optional[float] = None
-    # The camera's D435i depth noise and holes for the networks in the loop.
-    depth_noise: bool = True
     # Torch threads of the networks in the loop.
     threads: int = 2
     # A fault for fail-safe tests: [start, end] (s) in which the camera delivers no frame (a hung
@@ -48,14 +53,19 @@ class PerceptionConfig:
     stall: list[float] = dataclasses.field(default_factory=list)
 
     @property
+    def fps(self) -> float:
+        """The camera's frame rate (frames/s)."""
+        return self.camera.fps
+
+    def fov_radians(self) -> tuple[float, float]:
+        """The camera's full (horizontal, vertical) field of view (rad), from its intrinsics."""
+        return tuple(math.radians(v) for v in self.camera.intrinsics().fov_degrees())
+
+    @property
     def stall_window(self) -> tuple[float, float] | None:
         return (self.stall[0], self.stall[1]) if self.stall else None
 
     def validate(self):
-        require(_finite_positive(self.fps) and self.fps <= 1000, "fps",
-                f"must be in (0, 1000], got {self.fps}")
-        require(len(self.fov_deg) == 2 and all(0 < v < 180 for v in self.fov_deg), "fov_deg",
-                f"needs [horizontal, vertical] in (0, 180) deg, got {self.fov_deg}")
         for name in ("bias_fraction", "noise_fraction", "dropout_probability"):
             value = getattr(self, name)
             require(0 <= value <= 1, name, f"must be in [0, 1], got {value}")

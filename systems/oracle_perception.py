@@ -127,6 +127,11 @@ class OraclePerception(PerceptionPipeline):
         self._hull_port = self.DeclareVectorInputPort("hull", hull_math.CUBOID_SIZE)
         self._scratch = declare_positions_cache(self, self._plant, instances, self._q_port)
 
+    @property
+    def camera(self) -> CameraView:
+        """The camera's pose and field of view the oracle sees through."""
+        return self._camera
+
     def true_points(self, context) -> tuple[np.ndarray, list[BodyRegion]]:
         """The candidate ground-truth points (surface or keypoints, as the method's
         `truth_points`) in W and their regions."""

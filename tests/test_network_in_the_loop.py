@@ -41,8 +41,35 @@ def test_plain_method_names_are_the_networks_and_take_the_measured_presets():
     assert method_preset(oracle, measured_scenario) == measured
 
 
+def test_one_camera_configuration_serves_the_renderer_and_the_oracle():
+    """`perception.camera` is the one camera: the networks' rendered images and the oracle's view
+    take their resolution, field of view, depth range and pose from it (the default's field of
+    view, 68.98 x 42.5 deg at 424 x 240, as well as a changed one)."""
+    for text, size in (("{}", (424, 240)),
+                       ("{perception: {camera: {width: 320, height: 240, fov_y: 55,"
+                        " depth_max: 8.0, depth_noise: {enabled: false}}}}", (320, 240))):
+        scenario = load_scenario(scenario_text=text)
+        setup = prepare_study(scenario)
+        rendered = build_hrsf_screwing_diagram(setup, parse_method("pose_estimation"))
+        oracle = build_hrsf_screwing_diagram(setup, parse_method("oracle_pose_estimation"))
+        runner = rendered.systems["perception"].runner
+        view = oracle.systems["perception"].camera
+        k = runner.intrinsics
+        assert (k.width, k.height) == size
+        assert k == scenario.perception.camera.intrinsics()
+        fov_x, fov_y = k.fov_degrees()
+        assert np.degrees([view.fov_x, view.fov_y]) == pytest.approx([fov_x, fov_y], abs=1e-9)
+        assert view.max_depth == scenario.perception.camera.depth_max
+        assert np.allclose(view.X_WC.GetAsMatrix4(), runner.X_WC, atol=1e-12)
+        if size == (320, 240):
+            assert fov_y == pytest.approx(55) and fov_x == pytest.approx(
+                2 * np.degrees(np.arctan(160 / (120 / np.tan(np.radians(27.5))))))
+        else:
+            assert (fov_x, fov_y) == pytest.approx((68.98, 42.5), abs=0.01)
+
+
 def test_the_network_diagram_has_the_camera_and_the_measured_timing():
-    scenario = load_scenario(scenario_text="{perception: {depth_noise: false}}")
+    scenario = load_scenario(scenario_text="{perception: {camera: {depth_noise: {enabled: false}}}}")
     setup = prepare_study(scenario)
     parts = build_hrsf_screwing_diagram(setup, parse_method("pose_estimation"))
     perception = parts.systems["perception"]

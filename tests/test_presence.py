@@ -281,7 +281,7 @@ def test_worker_out_of_view_inside_the_monitored_area_gets_the_restrictive_speed
     fail."""
     setup, safety_method = blind_spot_setup, parse_method(method)
     footprint = camera_view_area(setup.X_WC.GetAsMatrix4(),
-                                 *np.radians(setup.scenario.perception.fov_deg))
+                                 *setup.scenario.perception.fov_radians())
     runs = {}
     for name, area in (("cell", rectangle_area(-3.0, 8.0, -4.0, 4.0)), ("zone", None),
                        ("camera", footprint)):
