@@ -30,7 +30,7 @@ from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, Role, Scen
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
-    ConstantVectorSource, Demultiplexer, DiscreteTimeDelay, LogVectorOutput, MatrixGain,
+    ConstantVectorSource, Demultiplexer, DiscreteTimeDelay, LogVectorOutput,
     VectorLogSink)
 
 from hrsf_drake.adversary_scripts import worker_scripts
@@ -52,17 +52,16 @@ from hrsf_drake.diagrams.study_setup import (  # noqa: F401 (re-exported for the
 from hrsf_drake.diagrams.workers import Workers, add_kinematic_workers
 from hrsf_drake.diagrams.robot_station import (
     JointController, RobotPlant, add_joint_controller, add_robot_plant)
-from hrsf_drake.systems.contact_monitor import ContactMonitor
-
-# The contact monitor's peak outputs a run reads (per body region).
-CONTACT_PEAKS = ("peak_force", "peak_force_time", "peak_pressure", "peak_pressure_time")
-from hrsf_drake.systems.protective_stop_hold import ProtectiveStopHold
-from hrsf_drake.systems.external_torque_stop import ExternalTorqueStop
-from hrsf_drake.systems.human_motion import HumanMotion, mannequin_position_order
+from hrsf_drake.diagrams.physical_worker import (
+    add_collision_reaction, add_contact_monitor, add_physical_worker)
+from hrsf_drake.systems.human_motion import HumanMotion
 from hrsf_drake.systems.protective_hull import ProtectiveHull
 from hrsf_drake.systems.safety_monitor import DangerModel, SafetyMonitor
 from hrsf_drake.systems.separation_monitor import SsmParameters
 from hrsf_drake.systems.trajectory_time_scaler import TrajectoryTimeScaler
+
+# The contact monitor's peak outputs a run reads (per body region).
+CONTACT_PEAKS = ("peak_force", "peak_force_time", "peak_pressure", "peak_pressure_time")
 
 
 @dataclasses.dataclass
@@ -122,21 +121,6 @@ def _human_geometry_filter(scene_graph: SceneGraph, human_plant: MultibodyPlant,
     return human_ids
 
 
-def _actuator_order(plant: MultibodyPlant, physical: PhysicalMannequin) -> np.ndarray:
-    """The matrix that maps the mannequin instance's [q; v] to its desired-state port's order."""
-    n = plant.num_positions(physical.instance)
-    global_of_local = plant.GetPositionsFromArray(
-        physical.instance, np.arange(plant.num_positions(), dtype=float)).astype(int)
-    local = {g: i for i, g in enumerate(global_of_local)}
-    P = np.zeros((2 * len(physical.joint_names), 2 * n))
-    for row, name in enumerate(physical.joint_names):
-        joint = plant.GetJointByName(name, physical.instance)
-        i = local[joint.position_start()]
-        P[row, i] = 1.0
-        P[len(physical.joint_names) + row, n + i] = 1.0
-    return P
-
-
 def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: int = 0, *,
                                 bypass_limiter: bool = False,
                                 monitored_area: MonitoredArea | None = None,
@@ -191,21 +175,8 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         human_motion = workers.systems[0]
         human_position = workers.position
     else:
-        (script,) = worker_scripts(scenario.human, seed, duration=scenario.simulation.max_time)
-        human_motion = builder.AddNamedSystem(
-            "human_motion", HumanMotion(script, mannequin_position_order(human_plant, human),
-                                        period=scenario.human.sample_period))
-        n_human = human_plant.num_positions(human)
-        to_actuators = builder.AddNamedSystem("human_desired_state", MatrixGain(
-            _actuator_order(human_plant, physical)))
-        builder.Connect(human_motion.GetOutputPort("human_state"), to_actuators.get_input_port())
-        builder.Connect(to_actuators.get_output_port(),
-                        human_plant.get_desired_state_input_port(human))
-        human_split = builder.AddNamedSystem("human_state_split",
-                                             Demultiplexer([n_human, n_human]))
-        builder.Connect(human_plant.get_state_output_port(human), human_split.get_input_port())
-        # Sensors see where the worker really is (contacts can push them off the script).
-        human_position = human_split.get_output_port(0)
+        worker = add_physical_worker(builder, scenario, seed, human_plant, physical)
+        human_motion, human_position = worker.human_motion, worker.position
 
     # The robot's path.
     scaler = builder.AddNamedSystem("time_scaler", TrajectoryTimeScaler(
@@ -217,24 +188,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         builder.Connect(scaler.GetOutputPort("desired_acceleration"),
                         control.controller.get_input_port_desired_acceleration())
     else:
-        # The robot's own collision stop (the paper's 20 Nm), which then holds the robot's pose.
-        n_robot = robot.plant.num_velocities(robot.model.robot)
-        torque_stop = builder.AddNamedSystem("collision_stop", ExternalTorqueStop(
-            n_robot, scenario.safety.collision_torque_limit, scenario.robot.time_step))
-        builder.Connect(robot.plant.get_generalized_contact_forces_output_port(robot.model.robot),
-                        torque_stop.get_input_port())
-        hold = builder.AddNamedSystem("stop_hold", ProtectiveStopHold(
-            n_robot, scenario.robot.time_step))
-        builder.Connect(scaler.GetOutputPort("desired_state"), hold.GetInputPort("desired_state"))
-        builder.Connect(scaler.GetOutputPort("desired_acceleration"),
-                        hold.GetInputPort("desired_acceleration"))
-        builder.Connect(robot.plant.get_state_output_port(robot.model.robot),
-                        hold.GetInputPort("measured_state"))
-        builder.Connect(torque_stop.GetOutputPort("stop"), hold.GetInputPort("stop"))
-        builder.Connect(hold.GetOutputPort("held_state"),
-                        control.controller.get_input_port_desired_state())
-        builder.Connect(hold.GetOutputPort("held_acceleration"),
-                        control.controller.get_input_port_desired_acceleration())
+        torque_stop = add_collision_reaction(builder, scenario, robot, control, scaler)
 
     # The robot's measured state (T_r) and its protective hull.
     period = safety.control_period
@@ -307,11 +261,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
                     safety_monitor.GetInputPort("robot_state"))
 
     if physical is not None:
-        contact_monitor = builder.AddNamedSystem("contact_monitor", ContactMonitor(
-            physical.geometry_regions, robot.plant.time_step(),
-            partners=physical.robot_geometries))
-        builder.Connect(robot.plant.get_contact_results_output_port(),
-                        contact_monitor.get_input_port())
+        contact_monitor = add_contact_monitor(builder, robot, physical)
         systems.update(contact_monitor=contact_monitor, collision_stop=torque_stop)
         logs["contact_force"] = LogVectorOutput(contact_monitor.GetOutputPort("contact_force"),
                                                 builder, log_period)

@@ -1,0 +1,102 @@
+"""The physical worker's part of the screwing Diagram: the PD-driven mannequin in the robot's plant
+following its script, the robot's collision stop and its reaction, and the contact monitor.
+
+    HumanMotion ──human_state──▶ human_desired_state ──▶ plant (mannequin's desired state)
+    plant ──generalized_contact_forces (robot)──▶ ExternalTorqueStop ──stop──▶ ProtectiveStopHold
+    TrajectoryTimeScaler ──desired_state, desired_acceleration──▶ ProtectiveStopHold ──▶ controller
+    plant ──contact_results──▶ ContactMonitor
+
+`hrsf_screwing.build_hrsf_screwing_diagram` calls these where `human.physical` is set.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.framework import DiagramBuilder, OutputPort
+from pydrake.systems.primitives import Demultiplexer, MatrixGain
+
+from hrsf_drake.adversary_scripts import worker_scripts
+from hrsf_drake.physical_mannequin import PhysicalMannequin
+from hrsf_drake.scenario import Scenario
+from hrsf_drake.diagrams.robot_station import JointController, RobotPlant
+from hrsf_drake.systems.contact_monitor import ContactMonitor
+from hrsf_drake.systems.external_torque_stop import ExternalTorqueStop
+from hrsf_drake.systems.human_motion import HumanMotion, mannequin_position_order
+from hrsf_drake.systems.protective_stop_hold import ProtectiveStopHold
+from hrsf_drake.systems.trajectory_time_scaler import TrajectoryTimeScaler
+
+
+def _actuator_order(plant: MultibodyPlant, physical: PhysicalMannequin) -> np.ndarray:
+    """The matrix that maps the mannequin instance's [q; v] to its desired-state port's order."""
+    n = plant.num_positions(physical.instance)
+    global_of_local = plant.GetPositionsFromArray(
+        physical.instance, np.arange(plant.num_positions(), dtype=float)).astype(int)
+    local = {g: i for i, g in enumerate(global_of_local)}
+    P = np.zeros((2 * len(physical.joint_names), 2 * n))
+    for row, name in enumerate(physical.joint_names):
+        joint = plant.GetJointByName(name, physical.instance)
+        i = local[joint.position_start()]
+        P[row, i] = 1.0
+        P[len(physical.joint_names) + row, n + i] = 1.0
+    return P
+
+
+@dataclasses.dataclass
+class PhysicalWorker:
+    human_motion: HumanMotion
+    position: OutputPort  # the mannequin's true joint positions (contacts push it off its script)
+
+
+def add_physical_worker(builder: DiagramBuilder, scenario: Scenario, seed: int,
+                        plant: MultibodyPlant, physical: PhysicalMannequin) -> PhysicalWorker:
+    """The worker's script driving the mannequin's PD actuators (their desired state)."""
+    human = physical.instance
+    (script,) = worker_scripts(scenario.human, seed, duration=scenario.simulation.max_time)
+    human_motion = builder.AddNamedSystem(
+        "human_motion", HumanMotion(script, mannequin_position_order(plant, human),
+                                    period=scenario.human.sample_period))
+    n_human = plant.num_positions(human)
+    to_actuators = builder.AddNamedSystem("human_desired_state", MatrixGain(
+        _actuator_order(plant, physical)))
+    builder.Connect(human_motion.GetOutputPort("human_state"), to_actuators.get_input_port())
+    builder.Connect(to_actuators.get_output_port(), plant.get_desired_state_input_port(human))
+    split = builder.AddNamedSystem("human_state_split", Demultiplexer([n_human, n_human]))
+    builder.Connect(plant.get_state_output_port(human), split.get_input_port())
+    return PhysicalWorker(human_motion=human_motion, position=split.get_output_port(0))
+
+
+def add_collision_reaction(builder: DiagramBuilder, scenario: Scenario, robot: RobotPlant,
+                           control: JointController, scaler: TrajectoryTimeScaler
+                           ) -> ExternalTorqueStop:
+    """The robot's own collision stop (the paper's 20 Nm), then its reaction, between the path's
+    reference and the joint controller. Returns the stop."""
+    n_robot = robot.plant.num_velocities(robot.model.robot)
+    torque_stop = builder.AddNamedSystem("collision_stop", ExternalTorqueStop(
+        n_robot, scenario.safety.collision_torque_limit, scenario.robot.time_step))
+    builder.Connect(robot.plant.get_generalized_contact_forces_output_port(robot.model.robot),
+                    torque_stop.get_input_port())
+    hold = builder.AddNamedSystem("stop_hold", ProtectiveStopHold(
+        n_robot, scenario.robot.time_step))
+    builder.Connect(scaler.GetOutputPort("desired_state"), hold.GetInputPort("desired_state"))
+    builder.Connect(scaler.GetOutputPort("desired_acceleration"),
+                    hold.GetInputPort("desired_acceleration"))
+    builder.Connect(robot.plant.get_state_output_port(robot.model.robot),
+                    hold.GetInputPort("measured_state"))
+    builder.Connect(torque_stop.GetOutputPort("stop"), hold.GetInputPort("stop"))
+    builder.Connect(hold.GetOutputPort("held_state"),
+                    control.controller.get_input_port_desired_state())
+    builder.Connect(hold.GetOutputPort("held_acceleration"),
+                    control.controller.get_input_port_desired_acceleration())
+    return torque_stop
+
+
+def add_contact_monitor(builder: DiagramBuilder, robot: RobotPlant,
+                        physical: PhysicalMannequin) -> ContactMonitor:
+    """The force and pressure on each body region from the robot's contacts with the worker."""
+    monitor = builder.AddNamedSystem("contact_monitor", ContactMonitor(
+        physical.geometry_regions, robot.plant.time_step(), partners=physical.robot_geometries))
+    builder.Connect(robot.plant.get_contact_results_output_port(), monitor.get_input_port())
+    return monitor
