@@ -261,7 +261,8 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
                     safety_monitor.GetInputPort("robot_state"))
 
     if physical is not None:
-        contact_monitor = add_contact_monitor(builder, robot, physical)
+        contact_monitor = add_contact_monitor(builder, robot, physical,
+                                              torque_stop.GetOutputPort("stop"), human_motion)
         systems.update(contact_monitor=contact_monitor, collision_stop=torque_stop)
         logs["contact_force"] = LogVectorOutput(contact_monitor.GetOutputPort("contact_force"),
                                                 builder, log_period)
@@ -294,7 +295,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         exported += [(f"collision_stop.{name}", torque_stop.GetOutputPort(name))
                      for name in ("stop", "stop_time")]
         exported += [(f"contact_monitor.{name}", contact_monitor.GetOutputPort(name))
-                     for name in CONTACT_PEAKS]
+                     for name in CONTACT_PEAKS + ("contact_events",)]
     for name, port in exported:
         builder.ExportOutput(port, name)
     diagram = builder.Build()

@@ -11,6 +11,7 @@ from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from hrsf_drake import iso15066, timing
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.contact_classes import ContactVerdict, judge_contact
 from hrsf_drake.judge import JudgeReport, judge_run
 from hrsf_drake.safety_methods import SafetyMethod
 from hrsf_drake.scenario import Scenario
@@ -61,24 +62,47 @@ def declared_reaction(method: SafetyMethod, scenario: Scenario) -> float:
 
 
 def judge_logged_run(logs: dict, scenario: Scenario, preset: SpeedPreset,
-                     reaction_time: float | None = None) -> JudgeReport:
+                     reaction_time: float | None = None,
+                     contact_events: tuple | None = None) -> JudgeReport:
     """The judge's report on a run's logs (name -> (times, values)), with the scenario's Z_r and
     judge parameters and the preset's z_dot_max per region (the worker's closing speed averaged over
-    its motion's sample period, on which its true motion is a staircase); with a physical worker's forces, a
-    robot-caused contact above the region's quasi-static Table A.2 force is a PFL violation."""
+    its motion's sample period, on which its true motion is a staircase). With a physical worker's
+    `contact_events` (the ContactMonitor's), each region's contacts are judged by
+    `contact_classes.judge_contact` (who caused it, its peak against Table A.2, the robot's hold)
+    instead of from the distance log."""
     times, samples = logs[JUDGE_LOG]
     z_max = np.array([preset.speed(region) for region in BodyRegion])
     config = scenario.judge
     force = force_limit = None
-    if JUDGE_FORCE_LOG in logs:
+    if JUDGE_FORCE_LOG in logs and contact_events is None:
         t_force, values = logs[JUDGE_FORCE_LOG]
         force = np.array([np.interp(times, t_force, row) for row in values])
         force_limit = np.array([iso15066.force_limit(region, iso15066.Contact.QUASI_STATIC)
                                 for region in BodyRegion])
-    return judge_run(times, samples, z_max, z_r=robot_uncertainty(scenario),
-                     speed_tolerance=config.speed_tolerance, gate=config.gate,
-                     speed_window=scenario.human.sample_period, force=force,
-                     force_limit=force_limit, reaction_time=reaction_time)
+    report = judge_run(times, samples, z_max, z_r=robot_uncertainty(scenario),
+                       speed_tolerance=config.speed_tolerance, gate=config.gate,
+                       speed_window=scenario.human.sample_period, force=force,
+                       force_limit=force_limit, reaction_time=reaction_time)
+    if contact_events is not None:
+        verdicts = judge_contact_events(contact_events, preset, scenario,
+                                        end_time=float(times[-1]))
+        for i, region in enumerate(BodyRegion):
+            mine = [v for v in verdicts if v.event.region is region]
+            judged = report.regions[region.value]
+            judged.contacts = len(mine)
+            judged.pfl_violations = sum(v.violation for v in mine)
+            judged.worker_caused_contacts = sum(v.worker_caused for v in mine)
+            judged.skull_contacts = sum(v.skull for v in mine)
+    return report
+
+
+def judge_contact_events(contact_events, preset: SpeedPreset, scenario: Scenario, *,
+                         end_time: float) -> list[ContactVerdict]:
+    """Every recorded contact judged (`contact_classes.judge_contact`) with the region's
+    z_dot_max and the judge's speed tolerance."""
+    return [judge_contact(event, preset.speed(event.region),
+                          speed_tolerance=scenario.judge.speed_tolerance, end_time=end_time)
+            for event in contact_events]
 
 
 def min_margin(reports) -> float | None:

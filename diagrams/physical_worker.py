@@ -14,15 +14,19 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from pydrake.geometry import Role
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
+from hrsf_drake import iso15066
 from hrsf_drake.adversary_scripts import worker_scripts
+from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.physical_mannequin import PhysicalMannequin
 from hrsf_drake.scenario import Scenario
+from hrsf_drake.scene_geometry import instance_geometries
 from hrsf_drake.diagrams.robot_station import JointController, RobotPlant
-from hrsf_drake.systems.contact_monitor import ContactMonitor
+from hrsf_drake.systems.contact_monitor import ContactAttribution, ContactMonitor
 from hrsf_drake.systems.external_torque_stop import ExternalTorqueStop
 from hrsf_drake.systems.human_motion import HumanMotion, mannequin_position_order
 from hrsf_drake.systems.protective_stop_hold import ProtectiveStopHold
@@ -57,7 +61,9 @@ def add_physical_worker(builder: DiagramBuilder, scenario: Scenario, seed: int,
     (script,) = worker_scripts(scenario.human, seed, duration=scenario.simulation.max_time)
     human_motion = builder.AddNamedSystem(
         "human_motion", HumanMotion(script, mannequin_position_order(plant, human),
-                                    period=scenario.human.sample_period))
+                                    period=scenario.human.sample_period,
+                                    reaction_delay=scenario.human.physical_reaction_delay,
+                                    withdraw_time=scenario.human.physical_withdraw_time))
     n_human = plant.num_positions(human)
     to_actuators = builder.AddNamedSystem("human_desired_state", MatrixGain(
         _actuator_order(plant, physical)))
@@ -93,10 +99,31 @@ def add_collision_reaction(builder: DiagramBuilder, scenario: Scenario, robot: R
     return torque_stop
 
 
-def add_contact_monitor(builder: DiagramBuilder, robot: RobotPlant,
-                        physical: PhysicalMannequin) -> ContactMonitor:
-    """The force and pressure on each body region from the robot's contacts with the worker."""
+def add_contact_monitor(builder: DiagramBuilder, robot: RobotPlant, physical: PhysicalMannequin,
+                        stop: OutputPort, human_motion: HumanMotion) -> ContactMonitor:
+    """The force and pressure on each body region from the robot's contacts with the worker, and
+    each contact's attribution (`contact_classes`): the bodies' velocities at the contact, the
+    robot's collision stop (`stop`), the cell's geometries for clamping. A worker who reacts
+    (`human.physical_reaction_delay`) feels the forces."""
+    plant, inspector = robot.plant, robot.scene_graph.model_inspector()
+    bodies = {g: int(plant.GetBodyFromFrameId(inspector.GetFrameId(g)).index())
+              for g in list(physical.geometry_regions) + list(physical.robot_geometries)}
+    cell = tuple(instance_geometries(plant, inspector, robot.model.cell, Role.kProximity))
+    robot_mass = iso15066.pfl_robot(robot.model.spec).effective_mass
+    impacts = tuple(iso15066.impact_duration(region, robot_mass) for region in BodyRegion)
     monitor = builder.AddNamedSystem("contact_monitor", ContactMonitor(
-        physical.geometry_regions, robot.plant.time_step(), partners=physical.robot_geometries))
-    builder.Connect(robot.plant.get_contact_results_output_port(), monitor.get_input_port())
+        physical.geometry_regions, plant.time_step(), partners=physical.robot_geometries,
+        attribution=ContactAttribution(bodies=bodies, cell_geometries=cell,
+                                       impact_durations=impacts)))
+    builder.Connect(plant.get_contact_results_output_port(),
+                    monitor.GetInputPort("contact_results"))
+    builder.Connect(plant.get_body_poses_output_port(), monitor.GetInputPort("body_poses"))
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    monitor.GetInputPort("body_spatial_velocities"))
+    builder.Connect(stop, monitor.GetInputPort("stop"))
+    builder.Connect(robot.scene_graph.get_query_output_port(),
+                    monitor.GetInputPort("query_object"))
+    if human_motion.HasInputPort("contact_force"):
+        builder.Connect(monitor.GetOutputPort("contact_force"),
+                        human_motion.GetInputPort("contact_force"))
     return monitor

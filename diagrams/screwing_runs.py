@@ -17,7 +17,7 @@ from hrsf_drake.metrics import CycleTime, measure_cycle_time
 from hrsf_drake.mutations import Mutation
 from hrsf_drake.safety_methods import SafetyMethod
 from hrsf_drake.systems.safety_monitor import MonitorState
-from hrsf_drake.diagrams.judge import declared_reaction, judge_logged_run
+from hrsf_drake.diagrams.judge import declared_reaction, judge_contact_events, judge_logged_run
 from hrsf_drake.diagrams.ssm_terms import limiting_slot_terms
 from hrsf_drake.diagrams.hrsf_screwing import (
     CONTACT_PEAKS, HrsfScrewingDiagram, StudySetup, Timing, build_hrsf_screwing_diagram)
@@ -44,6 +44,10 @@ class ScrewingRun:
     contact_peaks: dict[str, dict[str, float]] | None = None
     # With a physical worker: when the robot's collision stop tripped (s), or None.
     collision_stop_time: float | None = None
+    # With a physical worker: every contact the ContactMonitor recorded, and its verdict
+    # (hrsf_drake/contact_classes.py).
+    contact_events: tuple | None = None
+    contact_verdicts: list | None = None
     # The approach-independent judge's report on the run (hrsf_drake/judge.py).
     judge: JudgeReport | None = None
 
@@ -156,7 +160,10 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
         s_p = parts.ssm_parameters.terms(math.inf).total
     contact_peaks = None
     stop_time = None
+    events = verdicts = None
     if physical:
+        events = read("contact_monitor.contact_events")
+        verdicts = judge_contact_events(events, setup.preset, scenario, end_time=t)
         value = read("collision_stop.stop_time")[0]
         stop_time = None if math.isnan(value) else float(value)
         values = {name: read(f"contact_monitor.{name}") for name in CONTACT_PEAKS}
@@ -166,5 +173,7 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
                        simulated_time=t, wall_time=wall, timing=parts.timing,
                        protective_distance=s_p, monitor=monitor, logs=logs,
                        contact_peaks=contact_peaks, collision_stop_time=stop_time,
+                       contact_events=events, contact_verdicts=verdicts,
                        judge=judge_logged_run(logs, scenario, setup.preset,
-                                              declared_reaction(method, scenario)))
+                                              declared_reaction(method, scenario),
+                                              contact_events=events))

@@ -17,6 +17,7 @@ from hrsf_drake.cell_config import CellConfig
 from hrsf_drake.judge import MAX_PERIOD as JUDGE_MAX_PERIOD
 from hrsf_drake.robots import ROBOTS, RobotSpec, robot_spec
 from hrsf_drake.sensor_config import PerceptionConfig, ScannerConfig  # noqa: F401 (schema)
+from hrsf_drake.worker_reaction import DEFAULT_REACTION_DELAY, DEFAULT_WITHDRAW_TIME
 from hrsf_drake.config_loading import load_typed, require
 
 
@@ -108,8 +109,14 @@ class HumanConfig:
     # forces and pressures measured (slower).
     physical: bool = False
     # The physical worker's joint strength, as a fraction of the mannequin's effort limits: a real
-    # worker feels a contact and yields rather than pushing through with full strength.
+    # worker feels a contact and yields rather than pushing through with full strength (0.1: 100 N
+    # per horizontal axis of the whole body; hrsf_drake/worker_reaction.py gives its source).
     physical_effort_scale: float = 0.1
+    # The physical worker's reaction to a contact (hrsf_drake/worker_reaction.py): after this delay
+    # (s; null: no reaction, the worker keeps following the script) the reaching stops and the
+    # script runs backwards for `physical_withdraw_time` s, then the worker holds still.
+    physical_reaction_delay: typing.Optional[float] = DEFAULT_REACTION_DELAY
+    physical_withdraw_time: float = DEFAULT_WITHDRAW_TIME
     # Coexistence: the worker starts far from the robot and walks to the engine block.
     start: list[float] = dataclasses.field(default_factory=lambda: [5.0, -0.6])
     start_jitter: float = 0.4
@@ -145,6 +152,13 @@ class HumanConfig:
         _check_range("collaboration_time", self.collaboration_time, 0, 600, "s")
         require(0 < self.physical_effort_scale <= 1, "physical_effort_scale",
                 f"must be in (0, 1], got {self.physical_effort_scale}")
+        require(self.physical_reaction_delay is None or (
+            math.isfinite(self.physical_reaction_delay) and 0 <= self.physical_reaction_delay <= 5),
+            "physical_reaction_delay",
+            f"must be null or in [0, 5] s, got {self.physical_reaction_delay}")
+        require(math.isfinite(self.physical_withdraw_time) and
+                0 <= self.physical_withdraw_time <= 10, "physical_withdraw_time",
+                f"must be in [0, 10] s, got {self.physical_withdraw_time}")
         require(0 <= self.sitting_probability <= 1, "sitting_probability",
                 f"must be in [0, 1], got {self.sitting_probability}")
         require(0.005 <= self.sample_period <= 0.1, "sample_period",

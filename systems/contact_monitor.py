@@ -8,11 +8,14 @@ from collections.abc import Iterable, Mapping
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import GeometryId
+from pydrake.geometry import GeometryId, QueryObject
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import EventStatus, LeafSystem, ValueProducer
 
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.contact_classes import DEFAULT_CLAMP_GAP, ContactEvent
 
 REGIONS: tuple[BodyRegion, ...] = tuple(BodyRegion)
 PA_PER_N_PER_CM2 = 1.0e4
@@ -26,6 +29,9 @@ class RegionContacts:
     pressure: np.ndarray  # N/cm^2, the largest hydroelastic pressure; 0 without hydroelastic contact
     hydroelastic: np.ndarray  # bool, the region has a hydroelastic contact
     point: np.ndarray  # bool, the region has a point contact
+    # Per region (None without contact): the most loaded contact's (human geometry, robot
+    # geometry, contact point p_W, unit normal n_W from the robot into the person).
+    contacts: list | None = None
 
 
 # Faces sampled for a hydroelastic contact's normal (the compliant field's gradient direction).
@@ -79,6 +85,7 @@ def measure_region_contacts(contact_results: ContactResults,
     """
     index = {region: i for i, region in enumerate(REGIONS)}
     per_geometry: dict[GeometryId, float] = {}
+    loads: dict[GeometryId, tuple] = {}  # human geometry -> (force, partner, p_W, n_W)
     pressure = np.zeros(len(REGIONS))
     hydro = np.zeros(len(REGIONS), dtype=bool)
     point = np.zeros(len(REGIONS), dtype=bool)
@@ -99,6 +106,10 @@ def measure_region_contacts(contact_results: ContactResults,
         normal_force = abs(float(np.dot(info.contact_force(), pair.nhat_BA_W)))
         per_geometry[human] = per_geometry.get(human, 0.0) + normal_force
         point[index[geometry_regions[human]]] = True
+        # nhat_BA_W points from B into A: into the person when the person is A.
+        n_W = np.asarray(pair.nhat_BA_W) * (1.0 if human == pair.id_A else -1.0)
+        partner = pair.id_B if human == pair.id_A else pair.id_A
+        _keep_largest(loads, human, normal_force, partner, np.asarray(info.contact_point()), n_W)
     for i in range(contact_results.num_hydroelastic_contacts()):
         info = contact_results.hydroelastic_contact_info(i)
         surface = info.contact_surface()
@@ -109,14 +120,35 @@ def measure_region_contacts(contact_results: ContactResults,
         n = _contact_normal(surface)
         normal_force = abs(float(f @ n)) if n is not None else float(np.linalg.norm(f))
         per_geometry[human] = per_geometry.get(human, 0.0) + normal_force
+        if n is not None:
+            # The person's pressure-field gradient points into the person.
+            partner = surface.id_N() if human == surface.id_M() else surface.id_M()
+            n_W = n if _human_is_compliant(surface, human) else -n
+            _keep_largest(loads, human, normal_force, partner, np.asarray(surface.centroid()), n_W)
         r = index[geometry_regions[human]]
         hydro[r] = True
         pressure[r] = max(pressure[r], _max_pressure(surface) / PA_PER_N_PER_CM2)
     force = np.zeros(len(REGIONS))
+    contacts: list = [None] * len(REGIONS)
     for geometry, value in per_geometry.items():
         r = index[geometry_regions[geometry]]
-        force[r] = max(force[r], value)
-    return RegionContacts(force=force, pressure=pressure, hydroelastic=hydro, point=point)
+        if value >= force[r]:
+            force[r] = value
+            if geometry in loads:
+                _, partner, p_W, n_W = loads[geometry]
+                contacts[r] = (geometry, partner, p_W, n_W)
+    return RegionContacts(force=force, pressure=pressure, hydroelastic=hydro, point=point,
+                          contacts=contacts)
+
+
+def _keep_largest(loads: dict, human, force: float, partner, p_W, n_W) -> None:
+    if human not in loads or force > loads[human][0]:
+        loads[human] = (force, partner, p_W, n_W)
+
+
+def _human_is_compliant(surface, human) -> bool:
+    """Whether `_contact_normal`'s gradient is the person's field (M's when M has one)."""
+    return (human == surface.id_M()) == bool(surface.HasGradE_M())
 
 
 class ContactMonitor(LeafSystem):
@@ -133,6 +165,17 @@ class ContactMonitor(LeafSystem):
         - peak_force_time
         - peak_pressure
         - peak_pressure_time
+        - contact_events
+
+    With `attribution` (a `ContactAttribution`) the system has four more inputs, `body_poses`
+    and `body_spatial_velocities` (the plant's), `stop` (the robot's collision stop, 1 once
+    latched) and `query_object` (the SceneGraph's), and records every contact of a region with
+    the robot as a `contact_classes.ContactEvent` (abstract state, updated every `period`): at its
+    onset the velocities of both contact points along the contact normal (the most loaded
+    contact of the region; from the robot into the person), then its peaks, whether the stop
+    latched during it and the peaks in the robot's hold, and whether a cell geometry came within `clamp_gap`
+    of the region's geometry. `contact_events` is the tuple of them, the last one still open
+    (NaN `end_time`) while it lasts; without `attribution` it stays empty.
 
     Every output is a vector with one entry per ISO/TS 15066 body region, in the order of
     `BodyRegion` (`REGIONS`). `contact_force` (N) and `contact_pressure` (N/cm^2) are the values of
@@ -152,7 +195,8 @@ class ContactMonitor(LeafSystem):
     """
 
     def __init__(self, geometry_regions: Mapping[GeometryId, BodyRegion], period: float, *,
-                 partners: Iterable[GeometryId] | None = None):
+                 partners: Iterable[GeometryId] | None = None,
+                 attribution: "ContactAttribution | None" = None):
         super().__init__()
         if not (math.isfinite(period) and period > 0):
             raise ValueError(f"period must be > 0 s, got {period}")
@@ -186,6 +230,21 @@ class ContactMonitor(LeafSystem):
             self.DeclareVectorOutputPort(
                 name, n, lambda c, out, b=block: out.SetFromVector(self._state_block(c, b)),
                 prerequisites_of_calc=state_only)
+        self._attribution = attribution
+        self._events_index = self.DeclareAbstractState(AbstractValue.Make(_EventLog((), ())))
+        self.DeclareAbstractOutputPort(
+            "contact_events", lambda: AbstractValue.Make(()),
+            lambda c, out: out.set_value(self.events(c)),
+            prerequisites_of_calc={self.abstract_state_ticket(self._events_index)})
+        if attribution is not None:
+            self._poses = self.DeclareAbstractInputPort("body_poses",
+                                                        AbstractValue.Make([RigidTransform()]))
+            self._velocities = self.DeclareAbstractInputPort(
+                "body_spatial_velocities", AbstractValue.Make([SpatialVelocity()]))
+            self._stop = self.DeclareVectorInputPort("stop", 1)
+            self._query = self.DeclareAbstractInputPort("query_object",
+                                                        AbstractValue.Make(QueryObject()))
+            self.DeclarePeriodicUnrestrictedUpdateEvent(period, 0.0, self._update_events)
 
     def _calc_region_contacts(self, context, value):
         results = self._contact_results_port.Eval(context)
@@ -219,3 +278,97 @@ class ContactMonitor(LeafSystem):
 
     def region_index(self, region: BodyRegion) -> int:
         return REGIONS.index(region)
+
+    def events(self, context) -> tuple[ContactEvent, ...]:
+        """Every contact recorded so far (the open ones with a NaN end_time)."""
+        return context.get_abstract_state(self._events_index).get_value().events
+
+    def _point_speeds(self, context, human, robot, p_W, n_W) -> tuple[float, float]:
+        """(the robot's contact point's speed along n_W, the person's against it), m/s."""
+        poses = self._poses.Eval(context)
+        velocities = self._velocities.Eval(context)
+
+        def velocity(geometry):
+            body = self._attribution.bodies[geometry]
+            V = velocities[body]
+            r = p_W - poses[body].translation()
+            return np.asarray(V.translational()) + np.cross(V.rotational(), r)
+
+        return float(velocity(robot) @ n_W), float(-velocity(human) @ n_W)
+
+    def _near_cell(self, context, human) -> bool:
+        query = self._query.Eval(context)
+        gap = self._attribution.clamp_gap
+        return any(query.ComputeSignedDistancePairClosestPoints(human, cell).distance <= gap
+                   for cell in self._attribution.cell_geometries)
+
+    def _update_events(self, context, state):
+        log = context.get_abstract_state(self._events_index).get_value()
+        now = self._contacts(context)
+        t = context.get_time()
+        stopped = self._stop.Eval(context)[0] > 0.5
+        events = list(log.events)
+        open_ = dict(log.open)
+        changed = False
+        for r, region in enumerate(REGIONS):
+            force, pressure = float(now.force[r]), float(now.pressure[r])
+            k = open_.get(r)
+            if force <= 0.0:
+                if k is not None:
+                    events[k] = dataclasses.replace(events[k], end_time=t)
+                    del open_[r]
+                    changed = True
+                continue
+            if k is None:
+                contact = now.contacts[r] if now.contacts is not None else None
+                if contact is None:
+                    continue  # a contact without a normal: no attribution
+                human, robot, p_W, n_W = contact
+                robot_speed, worker_speed = self._point_speeds(context, human, robot, p_W, n_W)
+                events.append(ContactEvent(region=region, onset_time=t, robot_speed=robot_speed,
+                                           worker_speed=worker_speed, stopped_at_onset=stopped))
+                k = open_[r] = len(events) - 1
+            event = events[k]
+            updates = {}
+            if force > event.peak_force:
+                updates.update(peak_force=force, peak_force_time=t)
+            if pressure > event.peak_pressure:
+                updates["peak_pressure"] = pressure
+            if stopped and not event.stopped_at_onset and not event.stopped_during:
+                updates["stopped_during"] = True
+            if stopped and t >= event.onset_time + self._attribution.impact_durations[r]:
+                if force > event.hold_peak_force:
+                    updates["hold_peak_force"] = force
+                if pressure > event.hold_peak_pressure:
+                    updates["hold_peak_pressure"] = pressure
+            if not event.clamped_cell and self._attribution.cell_geometries:
+                human = now.contacts[r][0] if now.contacts[r] is not None else None
+                if human is not None and self._near_cell(context, human):
+                    updates["clamped_cell"] = True
+            if updates:
+                events[k] = dataclasses.replace(event, **updates)
+                changed = True
+        if not changed:
+            return EventStatus.DidNothing()
+        state.get_mutable_abstract_state(self._events_index).set_value(
+            _EventLog(tuple(events), tuple(open_.items())))
+        return EventStatus.Succeeded()
+
+
+@dataclasses.dataclass(frozen=True)
+class _EventLog:
+    events: tuple  # ContactEvent, in onset order
+    open: tuple  # (region index, index into events) of the contacts that last
+
+
+@dataclasses.dataclass(frozen=True)
+class ContactAttribution:
+    """What the ContactMonitor needs to attribute contacts: the body (its BodyIndex as an int) of
+    every human and robot geometry, the cell's geometries and the clamp gap (m)."""
+
+    bodies: Mapping[GeometryId, int]
+    cell_geometries: tuple[GeometryId, ...] = ()
+    clamp_gap: float = DEFAULT_CLAMP_GAP
+    # Per region (REGIONS order), the free impact's duration (s, `iso15066.impact_duration`):
+    # after it, a contact that lasts while the robot is stopped is the robot's hold.
+    impact_durations: tuple[float, ...] = (0.0,) * len(REGIONS)

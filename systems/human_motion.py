@@ -6,6 +6,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
+from hrsf_drake import worker_reaction
 from hrsf_drake.human_motion import JOINTS, HumanScript
 
 
@@ -48,9 +49,17 @@ class HumanMotion(LeafSystem):
     samples it every `period` seconds (a periodic discrete update, and once at initialization; the
     outputs are held between samples), so its outputs depend on time alone. After the script's end
     the last pose is held with zero velocity.
+
+    With `reaction_delay` (s) the worker reacts to a contact (`hrsf_drake.worker_reaction`): an
+    input ``contact_force`` (one entry per body region, N; the ContactMonitor's) is sampled with
+    the script, the first sample above `worker_reaction.TOUCH_FORCE` is the touch, and from
+    `reaction_delay` after it the script runs backwards for `withdraw_time` seconds, then holds.
     """
 
-    def __init__(self, script: HumanScript, position_order: np.ndarray, *, period: float):
+    def __init__(self, script: HumanScript, position_order: np.ndarray, *, period: float,
+                 reaction_delay: float | None = None,
+                 withdraw_time: float = worker_reaction.DEFAULT_WITHDRAW_TIME,
+                 regions: int = 12):
         super().__init__()
         if not period > 0:
             raise ValueError(f"period must be > 0 s, got {period}")
@@ -60,8 +69,16 @@ class HumanMotion(LeafSystem):
             raise ValueError("position_order must be a permutation of the script's joints")
         self._n = n
         self._script_index = self.DeclareAbstractParameter(AbstractValue.Make(script))
-        # State: [q; v; phase] at the latest sample.
-        self._state = self.DeclareDiscreteState(self._sample(script, 0.0))
+        self._reaction = None
+        if reaction_delay is not None:
+            if not (reaction_delay >= 0 and withdraw_time >= 0):
+                raise ValueError(f"reaction_delay and withdraw_time must be >= 0 s, got "
+                                 f"{reaction_delay}, {withdraw_time}")
+            self._reaction = (float(reaction_delay), float(withdraw_time))
+            self._contact = self.DeclareVectorInputPort("contact_force", regions)
+        # State: [q; v; phase] at the latest sample, then the time of the first touch (NaN).
+        self._state = self.DeclareDiscreteState(
+            np.concatenate([self._sample(script, 0.0), [np.nan]]))
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
         ticket = {self.xd_ticket()}
@@ -89,8 +106,22 @@ class HumanMotion(LeafSystem):
         return np.concatenate([q[self._order], v[self._order], [script.phase_at(t)]])
 
     def _update(self, context, discrete_state):
-        discrete_state.get_mutable_vector().SetFromVector(
-            self._sample(self.script(context), context.get_time()))
+        t = context.get_time()
+        touched = self._x(context)[-1]
+        if self._reaction is None:
+            x = self._sample(self.script(context), t)
+        else:
+            if np.isnan(touched) and np.max(self._contact.Eval(context)) > \
+                    worker_reaction.TOUCH_FORCE:
+                touched = t
+            tau, direction = worker_reaction.script_time(t, touched, *self._reaction)
+            x = self._sample(self.script(context), tau)
+            x[self._n:2 * self._n] *= direction
+        discrete_state.get_mutable_vector().SetFromVector(np.concatenate([x, [touched]]))
+
+    def touched_at(self, context) -> float:
+        """When the worker first felt a contact (s), NaN before (or without a reaction)."""
+        return float(self._x(context)[-1])
 
     def _x(self, context) -> np.ndarray:
         return context.get_discrete_state(self._state).get_value()
@@ -102,4 +133,4 @@ class HumanMotion(LeafSystem):
         output.SetFromVector(self._x(context)[:2 * self._n])
 
     def _calc_phase(self, context, output: BasicVector):
-        output.SetFromVector(self._x(context)[2 * self._n:])
+        output.SetFromVector(self._x(context)[2 * self._n:2 * self._n + 1])

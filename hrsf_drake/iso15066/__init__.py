@@ -215,6 +215,15 @@ def robot_effective_mass(moving_mass: float, payload: float) -> float:
     return moving_mass / 2.0 + payload
 
 
+def impact_duration(region: BodyRegion, robot_mass: float) -> float:
+    """How long a free (transient) impact of the robot on `region` lasts (s) in Annex A's model
+    (A.3: the region a linear spring k between the reduced mass mu and a rigid robot): half a
+    period, pi sqrt(mu / k), its peak at a quarter. A contact that lasts longer is held."""
+    body = TABLE_A3[region]
+    mu = reduced_mass(body.effective_mass, robot_mass)
+    return math.pi * math.sqrt(mu / _k_si(body.spring_constant))
+
+
 def max_speed_for_force(force: float, mu: float, spring_constant: float) -> float:
     """v_rel,max = F / sqrt(mu k) in m/s (Annex A, A.5), with k in N/mm."""
     return force / math.sqrt(mu * _k_si(spring_constant))

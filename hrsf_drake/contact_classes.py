@@ -1,0 +1,169 @@
+"""Who caused each contact, and whether it breaks ISO/TS 15066: the contact classes and their rule.
+
+The ContactMonitor (`systems/contact_monitor.py`) records one `ContactEvent` per contact of a body
+region with the robot: at its onset the relative speed along the contact normal and its two parts,
+the robot's speed towards the region (`robot_speed`, its contact point's velocity along the normal
+from the robot into the person) and the worker's speed towards the robot (`worker_speed`, the
+person's contact point's velocity along the opposite normal); then, while it lasts, its peak force
+and pressure, whether the robot's collision stop latched during it and the largest force after
+that, and whether the region came within `clamp_gap` of a cell surface. A contact's class:
+
+- `robot_moving`: the robot moved into the person (its part of the closing speed is the larger,
+  and it had not stopped): a transient contact of the robot's making.
+- `worker_moving`: the person moved into a stopped or slower robot.
+- `clamped_cell`: the region was pinned between the robot and the cell (a cell surface within
+  `clamp_gap` of the region's geometry during the contact). The mannequin does not collide with
+  the cell (`physical_mannequin`), so the force of such a clamp is a lower bound; the class flags
+  it for the assessor.
+- `clamped_after_stop`: the contact outlasted both the robot's collision stop and the region's
+  free impact (Annex A's half period pi sqrt(mu / k), `iso15066.impact_duration`): the robot held
+  (or reacted) while the region stayed in contact; its force then is the robot's hold.
+
+The rule (`judge_contact`; CLARIFICATIONS "The judge": a PFL violation is a contact whose robot
+part of the closing speed exceeds the region's z_dot_max, or whose peak exceeds Table A.2 because
+of the robot's motion or its hold):
+
+1. `robot_speed` > z_dot_max (1 + tol): a violation, whatever the class.
+2. A robot-caused contact (`robot_moving`, or a `clamped_cell` one that the robot began) whose
+   peak force or pressure exceeds Table A.2: the transient limits (2 x quasi-static; the
+   quasi-static ones where ISO/TS 15066 gives no transient value) for a free impact that ends
+   within `TRANSIENT_DURATION`, the quasi-static limits for a clamp or a longer contact.
+3. The hold: a contact's largest force or pressure in the robot's hold (after the stop and the
+   free impact) above the quasi-static limits (the robot's reaction decides it, not the worker's
+   onset: a compliant or retracting robot lets the region go).
+4. Otherwise a `worker_moving` contact is `worker_caused`: reported, never hidden, not a
+   violation. Every robot-caused skull and forehead contact is counted separately (ISO/TS 15066
+   permits no transient contact there).
+
+Plain Python (no Drake).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from hrsf_drake import iso15066
+from hrsf_drake.body_regions import BodyRegion
+
+CLASSES = ("robot_moving", "worker_moving", "clamped_cell", "clamped_after_stop")
+
+# ISO/TS 15066 describes transient contact as a short impact after which the body part can recoil;
+# ISO/PAS 5672 and ISO 10218-2:2025 bound the transient window at 0.5 s (reference_numbers.md
+# note N4). A longer contact is judged as quasi-static.
+TRANSIENT_DURATION = 0.5  # s
+
+# A cell surface this close (m) to a region's geometry in contact with the robot pins the region.
+DEFAULT_CLAMP_GAP = 0.01
+
+
+@dataclasses.dataclass(frozen=True)
+class ContactEvent:
+    """One contact of a body region with the robot, as the ContactMonitor recorded it."""
+
+    region: BodyRegion
+    onset_time: float  # s
+    robot_speed: float  # m/s, the robot's contact point towards the person, along the normal
+    worker_speed: float  # m/s, the person's contact point towards the robot, along the normal
+    stopped_at_onset: bool  # the robot's collision stop had latched before the onset
+    end_time: float = math.nan  # s, NaN while the contact lasts
+    peak_force: float = 0.0  # N
+    peak_force_time: float = math.nan
+    peak_pressure: float = 0.0  # N/cm^2
+    stopped_during: bool = False  # the collision stop latched while the contact lasted
+    # The largest force and pressure in the robot's hold: after the stop latched and the region's
+    # free impact (`iso15066.impact_duration`) was over.
+    hold_peak_force: float = 0.0  # N
+    hold_peak_pressure: float = 0.0  # N/cm^2
+    clamped_cell: bool = False
+
+    @property
+    def closing_speed(self) -> float:
+        return self.robot_speed + self.worker_speed
+
+    @property
+    def robot_began(self) -> bool:
+        """The robot moved into the person: its part is the larger and it had not stopped."""
+        return not self.stopped_at_onset and self.robot_speed > self.worker_speed
+
+    @property
+    def contact_class(self) -> str:
+        if self.clamped_cell:
+            return "clamped_cell"
+        if self.hold_peak_force > 0:
+            return "clamped_after_stop"
+        return "robot_moving" if self.robot_began else "worker_moving"
+
+    def duration(self, now: float) -> float:
+        return (self.end_time if math.isfinite(self.end_time) else now) - self.onset_time
+
+    def as_dict(self) -> dict:
+        out = dataclasses.asdict(self)
+        out["region"] = self.region.value
+        out["contact_class"] = self.contact_class
+        return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in out.items()}
+
+
+@dataclasses.dataclass(frozen=True)
+class ContactVerdict:
+    event: ContactEvent
+    violation: bool
+    reasons: tuple[str, ...]  # why it is a violation ("robot_speed", "robot_peak", "hold_peak")
+    worker_caused: bool
+    skull: bool  # a robot-caused skull or forehead contact
+
+
+def _over(region: BodyRegion, force: float, pressure: float, contact: iso15066.Contact) -> bool:
+    return (force > iso15066.force_limit(region, contact)
+            or pressure > iso15066.pressure_limit(region, contact))
+
+
+def judge_contact(event: ContactEvent, z_max: float, *, speed_tolerance: float,
+                  end_time: float) -> ContactVerdict:
+    """The rule of the module docstring for one contact; `end_time` closes one still lasting."""
+    region = event.region
+    reasons = []
+    if event.robot_speed > z_max * (1.0 + speed_tolerance):
+        reasons.append("robot_speed")
+    robot_began = event.robot_began
+    if robot_began:
+        clamp = event.clamped_cell or event.duration(end_time) > TRANSIENT_DURATION
+        contact = iso15066.Contact.QUASI_STATIC if clamp else iso15066.Contact.TRANSIENT
+        if _over(region, event.peak_force, event.peak_pressure, contact):
+            reasons.append("robot_peak")
+    if _over(region, event.hold_peak_force, event.hold_peak_pressure,
+             iso15066.Contact.QUASI_STATIC):
+        reasons.append("hold_peak")
+    violation = bool(reasons)
+    robot_caused = robot_began or violation
+    return ContactVerdict(event=event, violation=violation, reasons=tuple(reasons),
+                          worker_caused=not robot_caused,
+                          skull=robot_caused and region is BodyRegion.SKULL_FOREHEAD)
+
+
+def contact_table(verdicts: list[ContactVerdict]) -> dict:
+    """Counts per class and the peaks for a report: contacts, pfl_violations, worker_caused,
+    skull_contacts, by_class {class: count}, and per region the largest force and pressure with
+    their Table A.2 limits (quasi-static and transient)."""
+    table = {"contacts": len(verdicts),
+             "pfl_violations": sum(v.violation for v in verdicts),
+             "worker_caused_contacts": sum(v.worker_caused for v in verdicts),
+             "skull_contacts": sum(v.skull for v in verdicts),
+             "by_class": {name: sum(v.event.contact_class == name for v in verdicts)
+                          for name in CLASSES},
+             "violations_by_class": {name: sum(v.violation and v.event.contact_class == name
+                                               for v in verdicts) for name in CLASSES}}
+    peaks = {}
+    for v in verdicts:
+        region = v.event.region
+        entry = peaks.setdefault(region.value, {
+            "peak_force_n": 0.0, "peak_pressure_n_cm2": 0.0,
+            "force_qs_n": iso15066.force_limit(region, iso15066.Contact.QUASI_STATIC),
+            "force_transient_n": iso15066.force_limit(region, iso15066.Contact.TRANSIENT),
+            "pressure_qs_n_cm2": iso15066.pressure_limit(region, iso15066.Contact.QUASI_STATIC),
+            "pressure_transient_n_cm2": iso15066.pressure_limit(region,
+                                                                iso15066.Contact.TRANSIENT)})
+        entry["peak_force_n"] = max(entry["peak_force_n"], v.event.peak_force)
+        entry["peak_pressure_n_cm2"] = max(entry["peak_pressure_n_cm2"], v.event.peak_pressure)
+    table["peaks"] = peaks
+    return table
