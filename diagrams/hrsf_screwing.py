@@ -188,7 +188,8 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         builder.Connect(scaler.GetOutputPort("desired_acceleration"),
                         control.controller.get_input_port_desired_acceleration())
     else:
-        torque_stop = add_collision_reaction(builder, scenario, robot, control, scaler)
+        collision = add_collision_reaction(builder, scenario, robot, control, scaler)
+        torque_stop = collision.stop
 
     # The robot's measured state (T_r) and its protective hull.
     period = safety.control_period
@@ -262,7 +263,8 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
 
     if physical is not None:
         contact_monitor = add_contact_monitor(builder, robot, physical)
-        systems.update(contact_monitor=contact_monitor, collision_stop=torque_stop)
+        systems.update(contact_monitor=contact_monitor, collision_stop=torque_stop,
+                       collision_reaction=collision.reaction)
         logs["contact_force"] = LogVectorOutput(contact_monitor.GetOutputPort("contact_force"),
                                                 builder, log_period)
 

@@ -2,8 +2,9 @@
 following its script, the robot's collision stop and its reaction, and the contact monitor.
 
     HumanMotion ──human_state──▶ human_desired_state ──▶ plant (mannequin's desired state)
-    plant ──generalized_contact_forces (robot)──▶ ExternalTorqueStop ──stop──▶ ProtectiveStopHold
-    TrajectoryTimeScaler ──desired_state, desired_acceleration──▶ ProtectiveStopHold ──▶ controller
+    plant ──generalized_contact_forces (robot)──▶ ExternalTorqueStop ──stop──▶ CollisionReaction
+    plant ──generalized_contact_forces, state (robot)──▶ CollisionReaction
+    TrajectoryTimeScaler ──desired_state, desired_acceleration──▶ CollisionReaction ──▶ controller
     plant ──contact_results──▶ ContactMonitor
 
 `hrsf_screwing.build_hrsf_screwing_diagram` calls these where `human.physical` is set.
@@ -14,18 +15,20 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+from pydrake.geometry import Role
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.primitives import Demultiplexer, MatrixGain
 
 from hrsf_drake.adversary_scripts import worker_scripts
+from hrsf_drake.laser_scanner import bounding_radius
 from hrsf_drake.physical_mannequin import PhysicalMannequin
 from hrsf_drake.scenario import Scenario
 from hrsf_drake.diagrams.robot_station import JointController, RobotPlant
 from hrsf_drake.systems.contact_monitor import ContactMonitor
 from hrsf_drake.systems.external_torque_stop import ExternalTorqueStop
 from hrsf_drake.systems.human_motion import HumanMotion, mannequin_position_order
-from hrsf_drake.systems.protective_stop_hold import ProtectiveStopHold
+from hrsf_drake.systems.collision_reaction import CollisionReaction
 from hrsf_drake.systems.trajectory_time_scaler import TrajectoryTimeScaler
 
 
@@ -68,29 +71,77 @@ def add_physical_worker(builder: DiagramBuilder, scenario: Scenario, seed: int,
     return PhysicalWorker(human_motion=human_motion, position=split.get_output_port(0))
 
 
+@dataclasses.dataclass
+class CollisionReactionParts:
+    stop: ExternalTorqueStop
+    reaction: CollisionReaction
+
+
+def robot_reach(robot: RobotPlant) -> float:
+    """An upper bound (m) of the distance from any of the robot's joint axes to any point of its
+    proximity geometry outboard of that joint, in every configuration: along the kinematic tree,
+    the fixed offsets from each body's inboard joint point to its child joints' points, plus the
+    farthest geometry point of a body (bounding spheres) from its inboard joint point."""
+    plant, inspector = robot.plant, robot.scene_graph.model_inspector()
+    children: dict[int, list] = {}
+    for index in plant.GetJointIndices(robot.model.robot):
+        joint = plant.get_joint(index)
+        children.setdefault(int(joint.parent_body().index()), []).append(joint)
+
+    def reach_from(joint) -> float:
+        """From the point of `joint` (its frame on the child body) to the farthest outboard point."""
+        body = joint.child_body()
+        p_BJ = joint.frame_on_child().GetFixedPoseInBodyFrame().translation()
+        far = 0.0
+        for g in inspector.GetGeometries(plant.GetBodyFrameIdOrThrow(body.index()),
+                                         Role.kProximity):
+            p_BG = inspector.GetPoseInFrame(g).translation()
+            far = max(far, float(np.linalg.norm(p_BG - p_BJ))
+                      + bounding_radius(inspector.GetShape(g)))
+        for child in children.get(int(body.index()), []):
+            p_BC = child.frame_on_parent().GetFixedPoseInBodyFrame().translation()
+            far = max(far, float(np.linalg.norm(p_BC - p_BJ)) + reach_from(child))
+        return far
+
+    moving = [plant.get_joint(i) for i in plant.GetJointIndices(robot.model.robot)
+              if plant.get_joint(i).num_velocities() > 0]
+    if not moving:
+        raise ValueError("the robot has no moving joint")
+    return max(reach_from(joint) for joint in moving)
+
+
 def add_collision_reaction(builder: DiagramBuilder, scenario: Scenario, robot: RobotPlant,
                            control: JointController, scaler: TrajectoryTimeScaler
-                           ) -> ExternalTorqueStop:
-    """The robot's own collision stop (the paper's 20 Nm), then its reaction, between the path's
-    reference and the joint controller. Returns the stop."""
+                           ) -> CollisionReactionParts:
+    """The robot's own collision stop (the paper's 20 Nm), then its reaction
+    (`scenario.safety.collision_reaction`, hrsf_drake/collision_stop.py), between the path's
+    reference and the joint controller."""
     n_robot = robot.plant.num_velocities(robot.model.robot)
+    reaction_config = scenario.safety.collision_reaction
+    if reaction_config.kind == "compliant_hold" and scenario.robot.ki != 0:
+        raise ValueError(f"safety.collision_reaction.kind: compliant_hold needs robot.ki = 0 (the "
+                         f"controller's integral term would stiffen the hold), got "
+                         f"{scenario.robot.ki}")
     torque_stop = builder.AddNamedSystem("collision_stop", ExternalTorqueStop(
         n_robot, scenario.safety.collision_torque_limit, scenario.robot.time_step))
-    builder.Connect(robot.plant.get_generalized_contact_forces_output_port(robot.model.robot),
-                    torque_stop.get_input_port())
-    hold = builder.AddNamedSystem("stop_hold", ProtectiveStopHold(
-        n_robot, scenario.robot.time_step))
-    builder.Connect(scaler.GetOutputPort("desired_state"), hold.GetInputPort("desired_state"))
+    external_torque = robot.plant.get_generalized_contact_forces_output_port(robot.model.robot)
+    builder.Connect(external_torque, torque_stop.get_input_port())
+    reaction = builder.AddNamedSystem("collision_reaction", CollisionReaction(
+        n_robot, scenario.robot.time_step, reaction_config, kp=scenario.robot.kp,
+        kd=scenario.robot.kd,
+        reach=robot_reach(robot) if reaction_config.kind == "retract" else None))
+    builder.Connect(scaler.GetOutputPort("desired_state"), reaction.GetInputPort("desired_state"))
     builder.Connect(scaler.GetOutputPort("desired_acceleration"),
-                    hold.GetInputPort("desired_acceleration"))
+                    reaction.GetInputPort("desired_acceleration"))
     builder.Connect(robot.plant.get_state_output_port(robot.model.robot),
-                    hold.GetInputPort("measured_state"))
-    builder.Connect(torque_stop.GetOutputPort("stop"), hold.GetInputPort("stop"))
-    builder.Connect(hold.GetOutputPort("held_state"),
+                    reaction.GetInputPort("measured_state"))
+    builder.Connect(torque_stop.GetOutputPort("stop"), reaction.GetInputPort("stop"))
+    builder.Connect(external_torque, reaction.GetInputPort("external_torque"))
+    builder.Connect(reaction.GetOutputPort("held_state"),
                     control.controller.get_input_port_desired_state())
-    builder.Connect(hold.GetOutputPort("held_acceleration"),
+    builder.Connect(reaction.GetOutputPort("held_acceleration"),
                     control.controller.get_input_port_desired_acceleration())
-    return torque_stop
+    return CollisionReactionParts(stop=torque_stop, reaction=reaction)
 
 
 def add_contact_monitor(builder: DiagramBuilder, robot: RobotPlant,

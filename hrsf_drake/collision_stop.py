@@ -46,11 +46,57 @@ What this does not model: the iiwa's own compliance and the specimen's recoil du
 estimate is unbiased here), and the robot releasing its brakes after the stop (a category 1 stop
 holds; a clamped region stays clamped at the force of the standstill).
 
-Plain Python (no Drake).
+**The reaction after the stop** (`CollisionReactionConfig`, scenario field
+`safety.collision_reaction`, applied by `systems/collision_reaction.py` in the screwing study's
+physical-worker Diagram). Haddadin, Albu-Schaeffer, De Luca, Hirzinger, "Collision detection and
+reaction: A contribution to safe physical human-robot interaction", IROS 2008, compared the
+reactions a torque-sensing arm (the DLR LWR III, the iiwa's ancestor) can take once it detects a
+collision: a stop, a switch to torque control with gravity compensation (zero gravity), a reflex
+in torque and a reflex in admittance that move the arm along the estimated external joint torque,
+away from the collision. A rigid stop keeps a clamped body region clamped; the other reactions let
+it go. The kinds here (`kind`):
+
+- `rigid_hold`: the stop of 1.-4., then the measured pose of the stop held by the stiff joint
+  controller (a category 1 stop that holds; the behaviour before the kinds existed).
+- `compliant_hold`: after the stop the controller's stiffness and damping drop to
+  `compliant_stiffness` k_c (1/s^2: commanded joint acceleration per rad) and `compliant_damping`
+  d_c (1/s), gravity still compensated: commanded acceleration k_c (q_stop - q) - d_c v, so the
+  joint torque is M(q) (k_c (q_stop - q) - d_c v) + gravity and Coriolis terms. Haddadin 2008's
+  zero-gravity reaction is k_c = d_c = 0; KUKA's iiwa offers such a compliant mode as its joint
+  and Cartesian "impedance control" (Sunrise.OS), and hand guiding. A force F at a contact point
+  of reflected mass m (1 / (u^T J M^-1 J^T u), 6.5 kg in a pose measured in
+  ../shared/DRAKE_NOTES.md) meets a Cartesian stiffness m k_c and damping m d_c. **Defaults:**
+  k_c = 25 1/s^2 (a 5 rad/s natural frequency) and d_c = 10 1/s (critical damping, 2 sqrt(k_c)):
+  about 160 N/m and 65 N s/m at 6.5 kg, so a worker's push of 30 N moves the robot about 0.18 m
+  at standstill and at most about 0.45 m/s; stiff enough that the arm returns towards q_stop
+  and does not drift on its own (the model's gravity compensation is exact here; a real one
+  is not, and Sunrise's impedance modes keep a stiffness for that reason).
+- `retract` (a reflex): after the stop the robot moves its joints along delta = tau_ext / |tau_ext|,
+  tau_ext the external joint torque sampled when the stop latches, then holds the retracted pose
+  rigidly. Since tau_ext = J_c^T F_c (F_c the contact force on the robot), a joint step along it
+  moves the contact point by J_c J_c^T F_c, whose component along F_c is |J_c^T F_c|^2 >= 0: along
+  the force the person exerts on the robot, i.e. away from the person (Haddadin 2008's reflex
+  reactions move along the same torque). A joint step dq moves any robot point by at most
+  sum_i |dq_i| r_i <= reach |dq|_1 (r_i the point's lever about joint i's axis, reach an upper
+  bound of them all), so the step is scaled to |dq|_1 = `retract_distance` / reach: no robot
+  point moves more than `retract_distance`. It is executed as a cosine ramp whose fastest point
+  stays below `retract_speed` (duration pi d / (2 v)). **Defaults:** 0.05 m, a few centimetres
+  that free a region pressed in by the stop's overtravel (the ISO/TS 15066 transient contact
+  deforms the body by millimetres to a couple of centimetres), at 0.1 m/s, well below the 0.25 m/s
+  reduced speed of ISO 10218-1. Freeing a clamped person is a requirement of the collaborative
+  standards: ISO/TS 15066 (5.5.5.4, as the issue cites it) and ISO 10218-1:2025 ask that a
+  person trapped by a power-and-force-limited robot can be freed (clause numbers as cited in the
+  issue, not checked against the standards' text here); collaborative arms implement it as a
+  reflex or a release (Franka's arms stop in a "reflex" on a collision threshold and can be
+  hand-guided; UR's e-Series offer brake release and a backdrive mode).
+
+Plain Python and numpy (no Drake).
 """
 
 import dataclasses
 import math
+
+import numpy as np
 
 from hrsf_drake.config_loading import require
 
@@ -98,6 +144,89 @@ class CollisionStopConfig:
                 f"{self.filter_time_constant * 1e3:g} ms first-order filter, "
                 f"{self.detection_latency * 1e3:g} ms to braking, stop category 1 at "
                 f"{self.stop_deceleration:g} m/s^2 along the path")
+
+
+REACTION_KINDS = ("rigid_hold", "compliant_hold", "retract")
+# The defaults of CollisionReactionConfig (the module docstring says why).
+COMPLIANT_STIFFNESS = 25.0  # 1/s^2
+COMPLIANT_DAMPING = 10.0  # 1/s, critical for 25 1/s^2
+RETRACT_DISTANCE = 0.05  # m
+RETRACT_SPEED = 0.1  # m/s
+
+
+@dataclasses.dataclass
+class CollisionReactionConfig:
+    """What the robot does once its collision stop has latched (module docstring: the kinds,
+    their sources and the defaults)."""
+
+    # One of REACTION_KINDS: "rigid_hold", "compliant_hold" or "retract".
+    kind: str = "rigid_hold"
+    # compliant_hold: commanded joint acceleration per rad of deflection from the stop pose (1/s^2).
+    compliant_stiffness: float = COMPLIANT_STIFFNESS
+    # compliant_hold: commanded joint acceleration per rad/s of joint velocity (1/s).
+    compliant_damping: float = COMPLIANT_DAMPING
+    # retract: no robot point moves further than this (m).
+    retract_distance: float = RETRACT_DISTANCE
+    # retract: no robot point moves faster than this during the retraction (m/s).
+    retract_speed: float = RETRACT_SPEED
+
+    def validate(self):
+        require(self.kind in REACTION_KINDS, "kind",
+                f"must be one of {REACTION_KINDS}, got {self.kind!r}")
+        for name, hi in (("compliant_stiffness", 1000.0), ("compliant_damping", 1000.0)):
+            value = getattr(self, name)
+            require(_finite(value) and 0 <= value <= hi, name,
+                    f"must be in [0, {hi:g}], got {value}")
+        require(_finite(self.retract_distance) and 0 < self.retract_distance <= 0.2,
+                "retract_distance", f"must be in (0, 0.2] m, got {self.retract_distance}")
+        require(_finite(self.retract_speed) and 0 < self.retract_speed <= 0.25, "retract_speed",
+                f"must be in (0, 0.25] m/s (ISO 10218-1 reduced speed), got {self.retract_speed}")
+
+    def describe(self) -> str:
+        if self.kind == "compliant_hold":
+            return (f"compliant hold after the stop ({self.compliant_stiffness:g} 1/s^2, "
+                    f"{self.compliant_damping:g} 1/s, gravity compensated)")
+        if self.kind == "retract":
+            return (f"retract {self.retract_distance * 1e3:g} mm along the external torque at "
+                    f"<= {self.retract_speed:g} m/s after the stop, then hold")
+        return "rigid hold of the stop pose"
+
+
+def compliant_reference(q: np.ndarray, v: np.ndarray, q_stop: np.ndarray, kp: np.ndarray,
+                        kd: np.ndarray, stiffness: float, damping: float):
+    """The desired state [q_d, v_d] that makes a PD + inverse-dynamics controller of gains kp, kd
+    (commanded acceleration kp (q_d - q) + kd (v_d - v), no feed-forward) command
+    `stiffness` (q_stop - q) - `damping` v: q_d = q + (k_c / kp)(q_stop - q), v_d = v (1 - d_c / kd)."""
+    q, v, q_stop = (np.asarray(x, dtype=float) for x in (q, v, q_stop))
+    return q + (stiffness / kp) * (q_stop - q), v * (1.0 - damping / kd)
+
+
+def retract_step(external_torque: np.ndarray, distance: float, reach: float) -> np.ndarray:
+    """The joint step dq along tau_ext with |dq|_1 = distance / reach (no robot point moves more
+    than `distance` if `reach` bounds every point's lever about every joint axis); zero if the
+    torque is zero."""
+    tau = np.asarray(external_torque, dtype=float)
+    norm = float(np.sum(np.abs(tau)))
+    if not norm > 0:
+        return np.zeros_like(tau)
+    return tau * (distance / (reach * norm))
+
+
+def retract_duration(distance: float, speed: float) -> float:
+    """The cosine ramp's duration (s) whose peak speed, pi d / (2 T), equals `speed`."""
+    return math.pi * distance / (2.0 * speed)
+
+
+def retract_profile(elapsed: float, duration: float) -> tuple[float, float, float]:
+    """The ramp s(t) = (1 - cos(pi t / T)) / 2 from 0 to 1 over T and its first two derivatives,
+    at `elapsed` seconds from its start (0 before, 1 after)."""
+    if elapsed <= 0:
+        return 0.0, 0.0, 0.0
+    if elapsed >= duration:
+        return 1.0, 0.0, 0.0
+    w = math.pi / duration
+    return (0.5 * (1.0 - math.cos(w * elapsed)), 0.5 * w * math.sin(w * elapsed),
+            0.5 * w * w * math.cos(w * elapsed))
 
 
 def filter_gain(period: float, time_constant: float) -> float:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from hrsf_drake.adversary import AdversaryConfig
 from hrsf_drake.cell_config import CellConfig
+from hrsf_drake.collision_stop import CollisionReactionConfig
 from hrsf_drake.judge import MAX_PERIOD as JUDGE_MAX_PERIOD
 from hrsf_drake.robots import ROBOTS, RobotSpec, robot_spec
 from hrsf_drake.sensor_config import PerceptionConfig, ScannerConfig  # noqa: F401 (schema)
@@ -201,8 +202,11 @@ class SafetyConfig:
     hull: str = "cuboid"
     hull_margin: float = 0.0
     # With a physical worker: the robot's own collision stop on external joint torque (N m), as
-    # the paper configured its iiwa (20 Nm in any joint); the robot then holds its pose.
+    # the paper configured its iiwa (20 Nm in any joint); the robot then reacts as
+    # `collision_reaction` says (hrsf_drake/collision_stop.py: rigid hold, compliant hold, retract).
     collision_torque_limit: float = 20.0
+    collision_reaction: CollisionReactionConfig = dataclasses.field(
+        default_factory=CollisionReactionConfig)
     # The presence tracker's exit margin (m): a tracked person who disappears within it of the
     # monitored area's edge counts as gone (negative: only one seen beyond the edge). None: v_h
     # times the time between processed frames minus Z_d (hrsf_drake.presence.default_exit_margin).
