@@ -15,7 +15,8 @@ that, and whether the region came within `clamp_gap` of a cell surface. A contac
   `clamp_gap` of the region's geometry during the contact). The mannequin does not collide with
   the cell (`physical_mannequin`), so the force of such a clamp is a lower bound; the class flags
   it for the assessor.
-- `clamped_after_stop`: the contact outlasted both the robot's collision stop and the region's
+- `clamped_after_stop`: the contact began before the robot's collision stop and outlasted both
+  the stop and the region's
   free impact (Annex A's half period pi sqrt(mu / k), `iso15066.impact_duration`): the robot held
   (or reacted) while the region stayed in contact; its force then is the robot's hold.
 
@@ -28,8 +29,9 @@ of the robot's motion or its hold):
    peak force or pressure exceeds Table A.2: the transient limits (2 x quasi-static; the
    quasi-static ones where ISO/TS 15066 gives no transient value) for a free impact that ends
    within `TRANSIENT_DURATION`, the quasi-static limits for a clamp or a longer contact.
-3. The hold: a contact's largest force or pressure in the robot's hold (after the stop and the
-   free impact) above the quasi-static limits (the robot's reaction decides it, not the worker's
+3. The hold: a contact that the stop caught (it began before the stop latched) whose largest
+   force or pressure in the robot's hold (after the stop and the free impact) exceeds the
+   quasi-static limits (the robot's reaction decides it, not the worker's
    onset: a compliant or retracting robot lets the region go).
 4. Otherwise a `worker_moving` contact is `worker_caused`: reported, never hidden, not a
    violation. Every robot-caused skull and forehead contact is counted separately (ISO/TS 15066
@@ -87,10 +89,16 @@ class ContactEvent:
         return not self.stopped_at_onset and self.robot_speed > self.worker_speed
 
     @property
+    def held(self) -> bool:
+        """The robot's stop latched while the contact lasted and the contact went on into the
+        hold (a contact that a worker began against a stopped robot is not its hold)."""
+        return self.stopped_during and self.hold_peak_force > 0
+
+    @property
     def contact_class(self) -> str:
         if self.clamped_cell:
             return "clamped_cell"
-        if self.hold_peak_force > 0:
+        if self.held:
             return "clamped_after_stop"
         return "robot_moving" if self.robot_began else "worker_moving"
 
@@ -131,8 +139,8 @@ def judge_contact(event: ContactEvent, z_max: float, *, speed_tolerance: float,
         contact = iso15066.Contact.QUASI_STATIC if clamp else iso15066.Contact.TRANSIENT
         if _over(region, event.peak_force, event.peak_pressure, contact):
             reasons.append("robot_peak")
-    if _over(region, event.hold_peak_force, event.hold_peak_pressure,
-             iso15066.Contact.QUASI_STATIC):
+    if event.held and _over(region, event.hold_peak_force, event.hold_peak_pressure,
+                            iso15066.Contact.QUASI_STATIC):
         reasons.append("hold_peak")
     violation = bool(reasons)
     robot_caused = robot_began or violation
