@@ -175,3 +175,28 @@ def contact_table(verdicts: list[ContactVerdict]) -> dict:
         entry["peak_pressure_n_cm2"] = max(entry["peak_pressure_n_cm2"], v.event.peak_pressure)
     table["peaks"] = peaks
     return table
+
+
+def format_contact_table(rows: list[tuple[str, dict]], reaction: str) -> str:
+    """The contact report: one line per approach (its `contact_table` over its runs), the contacts
+    by class, the robot-caused PFL violations, the worker-caused contacts, and the largest peak
+    force and pressure with the region's Table A.2 limits (quasi-static / transient)."""
+    lines = [f"Contacts by class, robot reaction after the collision stop: {reaction}", ""]
+    header = (f"{'Method':<42}{'contacts':>9}" + "".join(f"{name:>20}" for name in CLASSES)
+              + f"{'PFL viol.':>10}{'worker':>8}{'skull':>7}   peak F / p (region; QS/T limits)")
+    lines += [header, "-" * len(header)]
+    for title, table in rows:
+        cells = "".join(f"{table['by_class'][name]:>14} ({table['violations_by_class'][name]})"
+                        .rjust(20) for name in CLASSES)
+        peaks = table["peaks"]
+        worst = ""
+        if peaks:
+            region, p = max(peaks.items(), key=lambda kv: kv[1]["peak_force_n"] / kv[1]["force_qs_n"])
+            worst = (f"{p['peak_force_n']:.0f} N / {p['peak_pressure_n_cm2']:.0f} N/cm² ({region}; "
+                     f"{p['force_qs_n']:.0f}/{p['force_transient_n']:.0f} N, "
+                     f"{p['pressure_qs_n_cm2']:.0f}/{p['pressure_transient_n_cm2']:.0f} N/cm²)")
+        lines.append(f"{title:<42}{table['contacts']:>9}{cells}{table['pfl_violations']:>10}"
+                     f"{table['worker_caused_contacts']:>8}{table['skull_contacts']:>7}   {worst}")
+    lines += ["", "per class: contacts (of them PFL violations); hrsf_drake/contact_classes.py has "
+              "the classes and the rule."]
+    return "\n".join(lines)

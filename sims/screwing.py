@@ -254,6 +254,14 @@ def _plot(run_: ScrewingRun, path: Path) -> Path:
     return path
 
 
+def _contacts(summary) -> dict | None:
+    """The approach's contacts over its runs by class (contact_classes.contact_table), or None
+    with a kinematic worker."""
+    if summary.runs[0].contact_verdicts is None:
+        return None
+    return contact_table([v for r in summary.runs for v in r.contact_verdicts])
+
+
 def summary_json(result: StudyResult, setup) -> dict:
     scenario = setup.scenario
     methods = []
@@ -268,6 +276,7 @@ def summary_json(result: StudyResult, setup) -> dict:
             "judge": s.judge(),
             "timing_s": dataclasses.asdict(s.runs[0].timing),
             "contact_peaks": s.contact_peaks(),
+            "contacts": _contacts(s),
             "protective_distance_m": s.runs[0].protective_distance,
             "runs": [{"seed": r.seed, "cycle_time_s": r.cycle.duration if r.cycle else None,
                       "returned_home": bool(r.cycle and r.cycle.returned_home),
@@ -282,6 +291,7 @@ def summary_json(result: StudyResult, setup) -> dict:
             "full_speed_m_per_s": scenario.safety.full_speed,
             "nominal_path_duration_s": setup.path.nominal_duration,
             "stopping_time_s": setup.stopping_time, "wall_time_s": result.wall_time,
+            "collision_reaction": scenario.safety.collision_reaction.kind,
             "methods": methods}
 
 
@@ -369,6 +379,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print(format_table(result, repetitions))
+    if result.summaries[0].runs[0].contact_verdicts is not None:
+        print("\n" + format_contact_table(
+            [(s.method.title, _contacts(s)) for s in result.summaries],
+            scenario.safety.collision_reaction.describe()))
     print(f"\n{len(result.files)} files written under {args.out} in {result.wall_time:.0f} s")
     incomplete = [s.method.name for s in result.summaries if not s.complete]
     if incomplete and not args.worker:  # an adversarial episode ends at its cap, by design
