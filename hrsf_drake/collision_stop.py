@@ -54,7 +54,9 @@ reactions a torque-sensing arm (the DLR LWR III, the iiwa's ancestor) can take o
 collision: a stop, a switch to torque control with gravity compensation (zero gravity), a reflex
 in torque and a reflex in admittance that move the arm along the estimated external joint torque,
 away from the collision. A rigid stop keeps a clamped body region clamped; the other reactions let
-it go. The kinds here (`kind`):
+it go. No reaction that starts at the stop changes an impact's peak a few milliseconds later
+(the contact scenario's 249 N on the skull, 5 ms after the stop: 245 N compliant, 249 N retract);
+they act on the clamp that follows. The kinds here (`kind`):
 
 - `rigid_hold`: the stop of 1.-4., then the measured pose of the stop held by the stiff joint
   controller (a category 1 stop that holds; the behaviour before the kinds existed).
@@ -66,11 +68,14 @@ it go. The kinds here (`kind`):
   and Cartesian "impedance control" (Sunrise.OS), and hand guiding. A force F at a contact point
   of reflected mass m (1 / (u^T J M^-1 J^T u), 6.5 kg in a pose measured in
   ../shared/DRAKE_NOTES.md) meets a Cartesian stiffness m k_c and damping m d_c. **Defaults:**
-  k_c = 25 1/s^2 (a 5 rad/s natural frequency) and d_c = 10 1/s (critical damping, 2 sqrt(k_c)):
-  about 160 N/m and 65 N s/m at 6.5 kg, so a worker's push of 30 N moves the robot about 0.18 m
-  at standstill and at most about 0.45 m/s; stiff enough that the arm returns towards q_stop
-  and does not drift on its own (the model's gravity compensation is exact here; a real one
-  is not, and Sunrise's impedance modes keep a stiffness for that reason).
+  k_c = 25 1/s^2 and d_c = 100 1/s (overdamped, an admittance-like yield): about 160 N/m and
+  650 N s/m at 6.5 kg, so a worker's sustained push of 30 N moves the robot at about 5 cm/s,
+  towards a deflection of about 0.18 m; the stiffness brings the arm back towards q_stop and keeps
+  it from drifting (the model's gravity compensation is exact here; a real one is not, which is
+  why Sunrise's impedance modes keep a stiffness). The damping is high on purpose: on the contact
+  scenario (no_safety, seed 0) d_c = 10 (critical) let the head's impact fling the light arm away
+  at 4 rad/s and the worker, still reaching, met it again harder (87 N on the skull, 77 N on the
+  face, against 75 N after the rigid hold's impact), while d_c = 100 gave 60 N.
 - `retract` (a reflex): after the stop the robot moves its joints along delta = tau_ext / |tau_ext|,
   tau_ext the external joint torque sampled when the stop latches, then holds the retracted pose
   rigidly. Since tau_ext = J_c^T F_c (F_c the contact force on the robot), a joint step along it
@@ -81,11 +86,12 @@ it go. The kinds here (`kind`):
   bound of them all), so the step is scaled to |dq|_1 = `retract_distance` / reach: no robot
   point moves more than `retract_distance`. It is executed as a cosine ramp whose fastest point
   stays below `retract_speed` (duration pi d / (2 v)). **Defaults:** 0.05 m, a few centimetres
-  that free a region pressed in by the stop's overtravel (the ISO/TS 15066 transient contact
-  deforms the body by millimetres to a couple of centimetres), at 0.1 m/s, well below the 0.25 m/s
-  reduced speed of ISO 10218-1. Freeing a clamped person is a requirement of the collaborative
-  standards: ISO/TS 15066 (5.5.5.4, as the issue cites it) and ISO 10218-1:2025 ask that a
-  person trapped by a power-and-force-limited robot can be freed (clause numbers as cited in the
+  (the issue's choice), at 0.25 m/s (a 0.31 s ramp), the reduced speed of
+  ISO 10218-1: the ramp's first tens of milliseconds move the robot by millimetres only, so a
+  slower ramp does less inside a clamp that lasts a few hundred ms (contact scenario, no_safety,
+  seed 0: 74.9 N at 0.1 m/s, 72.4 N at 0.25 m/s, 75.4 N for the rigid hold, after the impact).
+  Freeing a clamped person is a requirement of the collaborative standards: ISO/TS 15066
+  (5.5.5.4, as the issue cites it) and ISO 10218-1:2025 ask that a person trapped by a power-and-force-limited robot can be freed (clause numbers as cited in the
   issue, not checked against the standards' text here); collaborative arms implement it as a
   reflex or a release (Franka's arms stop in a "reflex" on a collision threshold and can be
   hand-guided; UR's e-Series offer brake release and a backdrive mode).
@@ -149,9 +155,9 @@ class CollisionStopConfig:
 REACTION_KINDS = ("rigid_hold", "compliant_hold", "retract")
 # The defaults of CollisionReactionConfig (the module docstring says why).
 COMPLIANT_STIFFNESS = 25.0  # 1/s^2
-COMPLIANT_DAMPING = 10.0  # 1/s, critical for 25 1/s^2
+COMPLIANT_DAMPING = 100.0  # 1/s, overdamped (critical for 25 1/s^2 is 10)
 RETRACT_DISTANCE = 0.05  # m
-RETRACT_SPEED = 0.1  # m/s
+RETRACT_SPEED = 0.25  # m/s, ISO 10218-1's reduced speed
 
 
 @dataclasses.dataclass

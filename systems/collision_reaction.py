@@ -71,12 +71,8 @@ class CollisionReaction(LeafSystem):
                 raise ValueError("compliant_hold needs the controller's kp and kd")
             self._kp = np.broadcast_to(np.asarray(kp, dtype=float), (n,)).copy()
             self._kd = np.broadcast_to(np.asarray(kd, dtype=float), (n,)).copy()
-            if not (np.all(self._kp >= reaction.compliant_stiffness) and np.all(self._kp > 0)
-                    and np.all(self._kd >= reaction.compliant_damping) and np.all(self._kd > 0)):
-                raise ValueError(
-                    f"compliant_hold lowers the controller's gains: needs kp >= "
-                    f"{reaction.compliant_stiffness:g} and kd >= {reaction.compliant_damping:g}, "
-                    f"got kp {kp}, kd {kd}")
+            if not (np.all(self._kp > 0) and np.all(self._kd > 0)):
+                raise ValueError(f"compliant_hold needs kp > 0 and kd > 0, got {kp}, {kd}")
             self._stiffness = reaction.compliant_stiffness
             self._damping = reaction.compliant_damping
         if self._kind == "retract":
