@@ -36,6 +36,7 @@ from hrsf_drake import iso15066
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.adversary import DEFAULT_WORKERS_FILE, load_worker, with_worker
 from hrsf_drake.config_loading import ConfigError, add_scenario_arguments, chosen_scenario_name
+from hrsf_drake.contact_classes import contact_table, format_contact_table
 from hrsf_drake.diagrams.graphviz import write_graphviz
 from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
 from hrsf_drake.diagrams.judge import judge_totals
