@@ -274,9 +274,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         builder, scenario=scenario, robot_model=setup.robot_model, spheres=setup.spheres,
         robot_geometries=robot_ids, human_geometries=human_regions, geometry_radii=radii,
         query_port=scene_graph.get_query_output_port(),
-        robot_state_port=robot.plant.get_state_output_port(robot.model.robot),
-        contact_force_port=(contact_monitor.GetOutputPort("contact_force")
-                            if physical is not None else None)))
+        robot_state_port=robot.plant.get_state_output_port(robot.model.robot)))
     # The monitor reads the recorder's distances and speed (the same search) instead of its own.
     builder.Connect(builder.GetSubsystemByName("judge_recorder").GetOutputPort("judge_sample"),
                     safety_monitor.GetInputPort("judge_sample"))

@@ -9,7 +9,7 @@ import numpy as np
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
-from hrsf_drake import iso15066, timing
+from hrsf_drake import timing
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.contact_classes import ContactVerdict, judge_contact
 from hrsf_drake.judge import JudgeReport, judge_run
@@ -19,16 +19,13 @@ from hrsf_drake.speed_presets import SpeedPreset
 from hrsf_drake.systems.judge_recorder import JudgeRecorder
 
 JUDGE_LOG = "judge_sample"
-JUDGE_FORCE_LOG = "judge_contact_force"
 
 
 def add_judge_recorder(builder: DiagramBuilder, *, scenario: Scenario, robot_model, spheres,
                        robot_geometries, human_geometries: dict, geometry_radii: dict,
-                       query_port, robot_state_port,
-                       contact_force_port=None) -> dict[str, VectorLogSink]:
+                       query_port, robot_state_port) -> dict[str, VectorLogSink]:
     """Adds the JudgeRecorder (fed the true scene and the robot's true state) and its log at the
-    judge's period; with a physical worker, also the ContactMonitor's `contact_force` at that
-    period. Nothing of the safety approach goes in. Returns the logs by name."""
+    judge's period. Nothing of the safety approach goes in. Returns the logs by name."""
     period = scenario.judge.period
     recorder = builder.AddNamedSystem("judge_recorder", JudgeRecorder(
         robot_model=robot_model, spheres=spheres, robot_geometries=robot_geometries,
@@ -36,10 +33,7 @@ def add_judge_recorder(builder: DiagramBuilder, *, scenario: Scenario, robot_mod
         pair_distance=scenario.monitor.pair_distance))
     builder.Connect(query_port, recorder.GetInputPort("query_object"))
     builder.Connect(robot_state_port, recorder.GetInputPort("robot_state"))
-    logs = {JUDGE_LOG: LogVectorOutput(recorder.GetOutputPort("judge_sample"), builder, period)}
-    if contact_force_port is not None:
-        logs[JUDGE_FORCE_LOG] = LogVectorOutput(contact_force_port, builder, period)
-    return logs
+    return {JUDGE_LOG: LogVectorOutput(recorder.GetOutputPort("judge_sample"), builder, period)}
 
 
 def robot_uncertainty(scenario: Scenario) -> float:
@@ -63,31 +57,22 @@ def declared_reaction(method: SafetyMethod, scenario: Scenario) -> float:
 
 def judge_logged_run(logs: dict, scenario: Scenario, preset: SpeedPreset,
                      reaction_time: float | None = None,
-                     contact_events: tuple | None = None) -> JudgeReport:
+                     contact_verdicts: list[ContactVerdict] | None = None) -> JudgeReport:
     """The judge's report on a run's logs (name -> (times, values)), with the scenario's Z_r and
     judge parameters and the preset's z_dot_max per region (the worker's closing speed averaged over
-    its motion's sample period, on which its true motion is a staircase). With a physical worker's
-    `contact_events` (the ContactMonitor's), each region's contacts are judged by
-    `contact_classes.judge_contact` (who caused it, its peak against Table A.2, the robot's hold)
-    instead of from the distance log."""
+    its motion's sample period, on which its true motion is a staircase). With a physical worker,
+    each region's contacts are those of `contact_verdicts` (`judge_contact_events` of the
+    ContactMonitor's events: who caused it, its peak against Table A.2, the robot's hold) instead
+    of those the distance log shows."""
     times, samples = logs[JUDGE_LOG]
     z_max = np.array([preset.speed(region) for region in BodyRegion])
     config = scenario.judge
-    force = force_limit = None
-    if JUDGE_FORCE_LOG in logs and contact_events is None:
-        t_force, values = logs[JUDGE_FORCE_LOG]
-        force = np.array([np.interp(times, t_force, row) for row in values])
-        force_limit = np.array([iso15066.force_limit(region, iso15066.Contact.QUASI_STATIC)
-                                for region in BodyRegion])
     report = judge_run(times, samples, z_max, z_r=robot_uncertainty(scenario),
                        speed_tolerance=config.speed_tolerance, gate=config.gate,
-                       speed_window=scenario.human.sample_period, force=force,
-                       force_limit=force_limit, reaction_time=reaction_time)
-    if contact_events is not None:
-        verdicts = judge_contact_events(contact_events, preset, scenario,
-                                        end_time=float(times[-1]))
-        for i, region in enumerate(BodyRegion):
-            mine = [v for v in verdicts if v.event.region is region]
+                       speed_window=scenario.human.sample_period, reaction_time=reaction_time)
+    if contact_verdicts is not None:
+        for region in BodyRegion:
+            mine = [v for v in contact_verdicts if v.event.region is region]
             judged = report.regions[region.value]
             judged.contacts = len(mine)
             judged.pfl_violations = sum(v.violation for v in mine)

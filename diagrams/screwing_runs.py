@@ -176,4 +176,4 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
                        contact_events=events, contact_verdicts=verdicts,
                        judge=judge_logged_run(logs, scenario, setup.preset,
                                               declared_reaction(method, scenario),
-                                              contact_events=events))
+                                              contact_verdicts=verdicts))

@@ -211,7 +211,8 @@ class ContactMonitor(LeafSystem):
         self._contacts_cache = self.DeclareCacheEntry(
             "region_contacts",
             ValueProducer(allocate=lambda: AbstractValue.Make(
-                RegionContacts(np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n, bool))),
+                RegionContacts(np.zeros(n), np.zeros(n), np.zeros(n, bool), np.zeros(n, bool),
+                               [None] * n)),
                 calc=self._calc_region_contacts),
             prerequisites_of_calc={self._contact_results_port.ticket()})
         # State: [peak_force (n), peak_force_time (n), peak_pressure (n), peak_pressure_time (n)].
@@ -319,10 +320,10 @@ class ContactMonitor(LeafSystem):
                     del open_[r]
                     changed = True
                 continue
+            contact = now.contacts[r]  # None for a contact without a normal
             if k is None:
-                contact = now.contacts[r] if now.contacts is not None else None
                 if contact is None:
-                    continue  # a contact without a normal: no attribution
+                    continue  # no attribution without a normal
                 human, robot, p_W, n_W = contact
                 robot_speed, worker_speed = self._point_speeds(context, human, robot, p_W, n_W)
                 events.append(ContactEvent(region=region, onset_time=t, robot_speed=robot_speed,
@@ -341,10 +342,9 @@ class ContactMonitor(LeafSystem):
                     updates["hold_peak_force"] = force
                 if pressure > event.hold_peak_pressure:
                     updates["hold_peak_pressure"] = pressure
-            if not event.clamped_cell and self._attribution.cell_geometries:
-                human = now.contacts[r][0] if now.contacts[r] is not None else None
-                if human is not None and self._near_cell(context, human):
-                    updates["clamped_cell"] = True
+            if (not event.clamped_cell and contact is not None
+                    and self._near_cell(context, contact[0])):
+                updates["clamped_cell"] = True
             if updates:
                 events[k] = dataclasses.replace(event, **updates)
                 changed = True

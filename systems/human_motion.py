@@ -7,6 +7,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hrsf_drake import worker_reaction
+from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.human_motion import JOINTS, HumanScript
 
 
@@ -59,7 +60,7 @@ class HumanMotion(LeafSystem):
     def __init__(self, script: HumanScript, position_order: np.ndarray, *, period: float,
                  reaction_delay: float | None = None,
                  withdraw_time: float = worker_reaction.DEFAULT_WITHDRAW_TIME,
-                 regions: int = 12):
+                 regions: int = len(BodyRegion)):
         super().__init__()
         if not period > 0:
             raise ValueError(f"period must be > 0 s, got {period}")
