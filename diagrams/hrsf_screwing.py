@@ -148,7 +148,8 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         physical = add_physical_mannequin(robot.plant, scene_graph,
                                           robot_instance=robot.model.robot,
                                           cell_instance=robot.model.cell,
-                                          effort_scale=scenario.human.physical_effort_scale)
+                                          effort_scale=scenario.human.physical_effort_scale,
+                                          hand_supports=scenario.human.physical_hand_supports)
         human_plant, human = robot.plant, physical.instance
         robot.plant.Finalize()
         human_ids = list(physical.geometry_regions)

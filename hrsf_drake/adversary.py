@@ -42,8 +42,9 @@ OPEN_LOOP = ("approach", "leave_return")
 CLOSED_LOOP = ("follow_tool", "stand_outside", "lunge")
 KINDS = OPEN_LOOP + CLOSED_LOOP
 # What an open-loop worker does at its target (adversary_scripts.py): nothing, reach over the
-# block, bend over it, crouch or sit at it, or thrust a hand into the robot's path at `hand_speed`.
-ACTIONS = ("none", "reach", "bend", "crouch", "sit", "thrust")
+# block, bend over it, crouch or sit at it, thrust a hand into the robot's path at `hand_speed`, or
+# rest the right hand on `hand_point` (the clamp of a hand between the tool and the workpiece).
+ACTIONS = ("none", "reach", "bend", "crouch", "sit", "thrust", "rest_hand")
 
 DEFAULT_WORKERS_FILE = Path(__file__).resolve().parents[1] / "sims" / "workers.yaml"
 
@@ -68,6 +69,9 @@ class AdversaryConfig:
     action_time: list[float] = dataclasses.field(default_factory=lambda: [2.0, 3.0])
     # The fingertip's peak speed (m/s) of a thrust or a closed-loop reach: at most 2.0 m/s.
     hand_speed: float = 2.0
+    # rest_hand: the point [x, y, z] (world, m) where the right hand's centre rests, back up (on a
+    # surface of the cell, e.g. the engine block's top under a screw: 1.12 m is 2 cm above it).
+    hand_point: list[float] = dataclasses.field(default_factory=list)
     # stand_outside, lunge: the gap (m) between the body and S_p while the worker stands.
     margin: float = 0.05
     # stand_outside: how long (s) it stands outside S_p (lunge: at least); leave_return: how long
@@ -100,6 +104,10 @@ class AdversaryConfig:
     def validate(self):
         require(self.kind in KINDS, "kind", f"must be one of {KINDS}, got {self.kind!r}")
         require(self.action in ACTIONS, "action", f"must be one of {ACTIONS}, got {self.action!r}")
+        require((len(self.hand_point) == 3 and all(abs(v) <= 10 for v in self.hand_point))
+                if self.action == "rest_hand" else not self.hand_point, "hand_point",
+                f"needs [x, y, z] within +-10 m for action rest_hand (and only for it), got "
+                f"{self.hand_point}")
         for name in ("start", "target"):
             value = getattr(self, name)
             require(len(value) == 2 and all(abs(v) <= 10 for v in value), name,

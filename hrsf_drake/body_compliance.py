@@ -63,6 +63,10 @@ from hrsf_drake.scene_geometry import instance_geometries
 ROBOT_POINT_STIFFNESS = 1.0e9
 # Skin on metal or plastic; friction hardly matters for the normal contacts studied here.
 HUMAN_FRICTION = CoulombFriction(static_friction=0.0, dynamic_friction=0.0)
+# A hand resting on a cell surface (`physical_mannequin`'s hand_supports) grips it: dry skin on
+# steel and plastics gives about 0.3-0.6 (Derler and Gerhardt, "Tribology of skin", Tribology
+# Letters 45, 2012); without friction a clamped hand squeezes out sideways from under the tool.
+HAND_SUPPORT_FRICTION = CoulombFriction(static_friction=0.5, dynamic_friction=0.5)
 ROBOT_FRICTION = CoulombFriction(static_friction=0.5, dynamic_friction=0.5)
 # The energy model is lossless (module docstring).
 HUNT_CROSSLEY_DISSIPATION = 0.0
@@ -200,14 +204,15 @@ def _add_common(properties: ProximityProperties, *, point_stiffness: float,
     return properties
 
 
-def human_proximity_properties(compliance: RegionCompliance) -> ProximityProperties:
+def human_proximity_properties(compliance: RegionCompliance, *,
+                               friction: CoulombFriction = HUMAN_FRICTION) -> ProximityProperties:
     """Compliant hydroelastic properties (E, mesh resolution) plus the point-contact fallback
     stiffness, no dissipation and SAP relaxation time 0 (module docstring)."""
     properties = ProximityProperties()
     AddCompliantHydroelasticProperties(compliance.resolution_hint,
                                        compliance.hydroelastic_modulus, properties)
     return _add_common(properties, point_stiffness=compliance.point_stiffness,
-                       friction=HUMAN_FRICTION)
+                       friction=friction)
 
 
 def _smallest_radius(shape) -> float:

@@ -59,7 +59,8 @@ it go. No reaction that starts at the stop changes an impact's peak a few millis
 they act on the clamp that follows. The kinds here (`kind`):
 
 - `rigid_hold`: the stop of 1.-4., then the measured pose of the stop held by the stiff joint
-  controller (a category 1 stop that holds; the behaviour before the kinds existed).
+  controller (a category 1 stop that holds; the behaviour before the kinds existed, and no longer
+  the default: `CollisionReactionConfig.kind`).
 - `compliant_hold`: after the stop the controller's stiffness and damping drop to
   `compliant_stiffness` k_c (1/s^2: commanded joint acceleration per rad) and `compliant_damping`
   d_c (1/s), gravity still compensated: commanded acceleration k_c (q_stop - q) - d_c v, so the
@@ -165,8 +166,13 @@ class CollisionReactionConfig:
     """What the robot does once its collision stop has latched (module docstring: the kinds,
     their sources and the defaults)."""
 
-    # One of REACTION_KINDS: "rigid_hold", "compliant_hold" or "retract".
-    kind: str = "rigid_hold"
+    # One of REACTION_KINDS: "rigid_hold", "compliant_hold" or "retract". The default is the one
+    # the contact table picks (README "Contacts in the loop", both contact workers, every
+    # approach): the rigid hold's stiff servo, deflected by the worker's push, springs back into a
+    # free region (the skull, above Table A.2's pressure) and never lets a pinned hand go; the
+    # retraction lets the hand go sooner but its held, retracted pose springs back into the skull
+    # too; the compliant hold does neither.
+    kind: str = "compliant_hold"
     # compliant_hold: commanded joint acceleration per rad of deflection from the stop pose (1/s^2).
     compliant_stiffness: float = COMPLIANT_STIFFNESS
     # compliant_hold: commanded joint acceleration per rad/s of joint velocity (1/s).

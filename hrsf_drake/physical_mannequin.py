@@ -21,7 +21,8 @@ Choices, all arguments:
   without a balance controller cannot; with gravity the PD joints sag by effort-limited amounts.
 - The mannequin ignores the cell (floor, table, engine block): its posture is prescribed, and a
   foot on the floor or a thigh under the table would fight the actuators. Contacts with the robot
-  stay.
+  stay. `hand_supports` names cell bodies that the hands do touch (rigid hydroelastic, like the
+  robot): a hand resting on the engine block can be clamped there by the robot's tool.
 - The plant uses SAP (implicit PD actuators need it); call before `Finalize()`.
 
 This module may use Drake but builds no Diagrams.
@@ -33,9 +34,10 @@ import dataclasses
 import functools
 import math
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 
 import numpy as np
-from pydrake.geometry import GeometryId, Role
+from pydrake.geometry import GeometryId, Role, RoleAssign
 from pydrake.multibody.plant import (
     ContactModel,
     DiscreteContactApproximation,
@@ -47,6 +49,8 @@ from hrsf_drake import body_compliance, iso15066, mannequin, model_paths
 from hrsf_drake.contact_experiment import exclude_collisions, instance_bodies
 from hrsf_drake.body_regions import BodyRegion
 
+# The bodies that may touch the cell's `hand_supports`.
+HANDS = ("hand_left", "hand_right")
 DEFAULT_SATURATION_ERROR = 0.1  # rad (revolute) or m (prismatic) of error at the effort limit
 DEFAULT_DAMPING_TIME = 0.05  # s, kd = kp * damping_time
 
@@ -98,6 +102,7 @@ def add_physical_mannequin(plant: MultibodyPlant, scene_graph, *,
                            damping_time: float = DEFAULT_DAMPING_TIME,
                            gravity: bool = False,
                            effort_scale: float = 1.0,
+                           hand_supports: Sequence[str] = (),
                            contact_area_cm2: float = iso15066.REFERENCE_CONTACT_AREA,
                            resolution_hint: float = body_compliance.COMPLIANT_RESOLUTION_HINT
                            ) -> PhysicalMannequin:
@@ -108,7 +113,8 @@ def add_physical_mannequin(plant: MultibodyPlant, scene_graph, *,
         robot_instance: the robot; its geometries become rigid hydroelastic
             (`body_compliance.set_robot_contact_properties`) so that it meets the regions with a
             pressure field. None leaves the robot's geometries as they are.
-        cell_instance: the cell; collisions between it and the mannequin are filtered out.
+        cell_instance: the cell; collisions between it and the mannequin are filtered out, but
+            for those of the hands with the cell bodies named in `hand_supports`.
         saturation_error, damping_time: the PD gains (module docstring).
         gravity: whether gravity acts on the mannequin.
         effort_scale: the actuators' effort limits as a fraction of the URDF's (a worker who yields
@@ -152,9 +158,36 @@ def add_physical_mannequin(plant: MultibodyPlant, scene_graph, *,
         robot_geometries = body_compliance.set_robot_contact_properties(
             plant, scene_graph, robot_instance)
     inspector = scene_graph.model_inspector()
+    if hand_supports and cell_instance is None:
+        raise ValueError("hand_supports needs the cell_instance they belong to")
     if cell_instance is not None:
-        exclude_collisions(plant, scene_graph, instance_bodies(plant, instance),
-                           instance_bodies(plant, cell_instance))
+        cell_bodies = instance_bodies(plant, cell_instance)
+        names = {body.name(): body for body in cell_bodies}
+        unknown = sorted(set(hand_supports) - set(names))
+        if unknown:
+            raise ValueError(f"hand_supports: no cell body named {unknown}; the cell's bodies are "
+                             f"{sorted(names)}")
+        supports = [names[name] for name in hand_supports]
+        for geometry_id in (g for body in supports for g in inspector.GetGeometries(
+                plant.GetBodyFrameIdOrThrow(body.index()), Role.kProximity)):
+            scene_graph.AssignRole(plant.get_source_id(), geometry_id,
+                                   body_compliance.robot_proximity_properties(
+                                       inspector.GetShape(geometry_id)),
+                                   RoleAssign.kReplace)
+        hands = [plant.GetBodyByName(name, instance) for name in HANDS]
+        if supports:
+            # Skin grips what the hand rests on (body_compliance.HAND_SUPPORT_FRICTION).
+            for geometry_id in (g for body in hands for g in inspector.GetGeometries(
+                    plant.GetBodyFrameIdOrThrow(body.index()), Role.kProximity)):
+                scene_graph.AssignRole(plant.get_source_id(), geometry_id,
+                                       body_compliance.human_proximity_properties(
+                                           compliance[geometry_id],
+                                           friction=body_compliance.HAND_SUPPORT_FRICTION),
+                                       RoleAssign.kReplace)
+        others = [b for b in instance_bodies(plant, instance) if b.name() not in HANDS]
+        exclude_collisions(plant, scene_graph, others, cell_bodies)
+        exclude_collisions(plant, scene_graph, hands,
+                           [b for b in cell_bodies if b.name() not in hand_supports])
     regions = mannequin.region_geometries(plant, inspector, instance, Role.kProximity)
     return PhysicalMannequin(instance=instance, joint_names=tuple(joint_names),
                              geometry_regions=regions, compliance=compliance,

@@ -118,6 +118,10 @@ class HumanConfig:
     # script runs backwards for `physical_withdraw_time` s, then the worker holds still.
     physical_reaction_delay: typing.Optional[float] = DEFAULT_REACTION_DELAY
     physical_withdraw_time: float = DEFAULT_WITHDRAW_TIME
+    # The cell bodies (models/cell/cell.urdf link names) that the physical worker's hands touch and
+    # can be clamped against by the robot (e.g. [engine_block]); the rest of the mannequin, and
+    # the hands elsewhere, pass through the cell (hrsf_drake/physical_mannequin.py).
+    physical_hand_supports: list[str] = dataclasses.field(default_factory=list)
     # Coexistence: the worker starts far from the robot and walks to the engine block.
     start: list[float] = dataclasses.field(default_factory=lambda: [5.0, -0.6])
     start_jitter: float = 0.4
@@ -157,6 +161,8 @@ class HumanConfig:
             math.isfinite(self.physical_reaction_delay) and 0 <= self.physical_reaction_delay <= 5),
             "physical_reaction_delay",
             f"must be null or in [0, 5] s, got {self.physical_reaction_delay}")
+        require(self.physical or not self.physical_hand_supports, "physical_hand_supports",
+                "needs human.physical: true (a kinematic worker touches nothing)")
         require(math.isfinite(self.physical_withdraw_time) and
                 0 <= self.physical_withdraw_time <= 10, "physical_withdraw_time",
                 f"must be in [0, 10] s, got {self.physical_withdraw_time}")

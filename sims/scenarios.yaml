@@ -80,6 +80,33 @@ contact:
   simulation:
     max_time: 40.0
 
+# The clamp: the worker leans over the engine block and rests the right hand, back up, on screw 1,
+# where the robot's tool comes down; the hand touches the block (human.physical_hand_supports), so
+# the tool pins it against the block (ISO/TS 15066's quasi-static contact). With the `contact`
+# scenario it is the contact table's second worker (README "Contacts in the loop").
+# python sims/screwing.py --scenario_name contact_clamp --methods oracle_body_part_segmentation no_safety
+contact_clamp:
+  robot:
+    kp: 4000.0
+    kd: 126.5
+  human:
+    physical: true
+    physical_hand_supports: [engine_block]
+    adversary:
+      kind: approach
+      start: [1.5, -0.5]
+      start_jitter: 0.05
+      target: [1.2, -0.4]
+      target_jitter: 0.02
+      start_delay: [0.0, 0.0]
+      speed: 0.5
+      action: rest_hand
+      hand_point: [0.55, -0.15, 1.12]
+      action_time: [15.0, 15.0]
+      duration: 15.0
+  simulation:
+    max_time: 15.0
+
 # The issue's blind spot: the worker works behind the robot, where the camera cannot see him and the
 # fences of the default cell leave a pocket. The coverage check refuses it (every approach); with the
 # check switched off it shows the presence logic: the camera approaches see the worker walk in and

@@ -15,7 +15,7 @@ from pydrake.multibody.plant import ContactResults
 from pydrake.systems.framework import EventStatus, LeafSystem, ValueProducer
 
 from hrsf_drake.body_regions import BodyRegion
-from hrsf_drake.contact_classes import DEFAULT_CLAMP_GAP, ContactEvent
+from hrsf_drake.contact_classes import DEFAULT_CLAMP_GAP, HOLD_PUSH_SPEED, ContactEvent
 
 REGIONS: tuple[BodyRegion, ...] = tuple(BodyRegion)
 PA_PER_N_PER_CM2 = 1.0e4
@@ -336,12 +336,20 @@ class ContactMonitor(LeafSystem):
             if pressure > event.peak_pressure:
                 updates["peak_pressure"] = pressure
             if stopped and not event.stopped_at_onset and not event.stopped_during:
-                updates["stopped_during"] = True
+                updates.update(stopped_during=True, stop_time=t)
             if stopped and t >= event.onset_time + self._attribution.impact_durations[r]:
                 if force > event.hold_peak_force:
                     updates["hold_peak_force"] = force
                 if pressure > event.hold_peak_pressure:
                     updates["hold_peak_pressure"] = pressure
+                if contact is not None and (force > event.hold_push_peak_force
+                                            or pressure > event.hold_push_peak_pressure):
+                    robot_speed, _ = self._point_speeds(context, *contact)
+                    if robot_speed > HOLD_PUSH_SPEED:
+                        if force > event.hold_push_peak_force:
+                            updates["hold_push_peak_force"] = force
+                        if pressure > event.hold_push_peak_pressure:
+                            updates["hold_push_peak_pressure"] = pressure
             if (not event.clamped_cell and contact is not None
                     and self._near_cell(context, contact[0])):
                 updates["clamped_cell"] = True

@@ -141,9 +141,9 @@ def test_config_validation_names_the_field(text, field):
         load_scenario(scenario_text="{safety: {collision_reaction: %s}}" % text)
 
 
-def test_rigid_hold_is_the_default():
+def test_compliant_hold_is_the_default():
     assert load_scenario().safety.collision_reaction == CollisionReactionConfig()
-    assert CollisionReactionConfig().kind == "rigid_hold"
+    assert CollisionReactionConfig().kind == "compliant_hold"
 
 
 # The contact scenario's episode (no_safety, seed 0): the worker's head hits the robot, the stop

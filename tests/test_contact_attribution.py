@@ -1,6 +1,7 @@
 """Who caused a contact: the ContactMonitor's attribution on two free spheres (a "robot" and a
 "person"), one moving into the other still one, and the contact classes' rule."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -104,9 +105,22 @@ def test_the_rule_counts_the_robots_speed_peak_and_hold():
     assert judge(_event(peak_force=1.01 * transient)).reasons == ("robot_peak",)
     assert judge(_event(peak_force=0.5 * (qs + transient), end_time=1.6)).violation  # > 0.5 s
     assert judge(_event(peak_force=10.0), z=0.05).reasons == ("robot_speed",)
-    held = _event(robot_speed=0.0, worker_speed=0.3, stopped_during=True,
-                  hold_peak_force=1.01 * qs, peak_force=1.01 * qs)
+    # The hold: the robot's part of it (it pushed into the person, or the region was pinned).
+    held = _event(robot_speed=0.0, worker_speed=0.3, stopped_during=True, stop_time=1.01,
+                  hold_peak_force=1.01 * qs, hold_push_peak_force=1.01 * qs,
+                  peak_force=1.01 * qs)
     assert held.contact_class == "clamped_after_stop" and judge(held).reasons == ("hold_peak",)
+    # The same load on a free region against a robot that held still or yielded: the worker's.
+    leaning = dataclasses.replace(held, hold_push_peak_force=0.0)
+    assert leaning.contact_class == "worker_moving"
+    assert judge(leaning).worker_caused and not judge(leaning).violation
+    # Pinned against the cell, the whole hold is the robot's, and its duration is reported.
+    pinned = dataclasses.replace(leaning, clamped_cell=True, end_time=math.nan)
+    assert judge(pinned).reasons == ("hold_peak",) and judge(pinned).pinned_after_stop == \
+        pytest.approx(2.0 - 1.01) and judge(pinned).unreleased
+    released = dataclasses.replace(pinned, hold_peak_force=0.5 * qs, end_time=1.2)
+    assert not judge(released).violation and not judge(released).unreleased
+    assert judge(released).pinned_after_stop == pytest.approx(1.2 - 1.01)
     pushed = _event(robot_speed=0.0, worker_speed=0.3, stopped_at_onset=True,
                     hold_peak_force=1.01 * qs, peak_force=1.01 * qs)
     assert judge(pushed).worker_caused and not judge(pushed).violation
