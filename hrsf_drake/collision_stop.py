@@ -168,10 +168,9 @@ class CollisionReactionConfig:
 
     # One of REACTION_KINDS: "rigid_hold", "compliant_hold" or "retract". The default is the one
     # the contact table picks (README "Contacts in the loop", both contact workers, every
-    # approach): the rigid hold's stiff servo, deflected by the worker's push, springs back into a
-    # free region (the skull, above Table A.2's pressure) and never lets a pinned hand go; the
-    # retraction lets the hand go sooner but its held, retracted pose springs back into the skull
-    # too; the compliant hold does neither.
+    # approach): in its hold the rigid robot moves into the skull that the worker pressed on it
+    # (above Table A.2's pressure) and it never lets a pinned hand go; the retraction lets the
+    # hand go sooner but also moves into the skull in its hold; the compliant hold does neither.
     kind: str = "compliant_hold"
     # compliant_hold: commanded joint acceleration per rad of deflection from the stop pose (1/s^2).
     compliant_stiffness: float = COMPLIANT_STIFFNESS

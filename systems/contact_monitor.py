@@ -172,9 +172,10 @@ class ContactMonitor(LeafSystem):
     latched) and `query_object` (the SceneGraph's), and records every contact of a region with
     the robot as a `contact_classes.ContactEvent` (abstract state, updated every `period`): at its
     onset the velocities of both contact points along the contact normal (the most loaded
-    contact of the region; from the robot into the person), then its peaks, whether the stop
-    latched during it and the peaks in the robot's hold, and whether a cell geometry came within `clamp_gap`
-    of the region's geometry. `contact_events` is the tuple of them, the last one still open
+    contact of the region; from the robot into the person), then its peaks, whether and when the
+    stop latched during it, the peaks in the robot's hold (all of it, and the samples at which the
+    robot's contact point moved into the person faster than `HOLD_PUSH_SPEED`), and whether a cell
+    geometry came within `clamp_gap` of the region's geometry. `contact_events` is the tuple of them, the last one still open
     (NaN `end_time`) while it lasts; without `attribution` it stays empty.
 
     Every output is a vector with one entry per ISO/TS 15066 body region, in the order of

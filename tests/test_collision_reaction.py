@@ -200,3 +200,35 @@ def test_the_reactions_lower_the_clamping_force_against_the_rigid_hold(contact_r
         assert clamp < rigid_clamp, (kind, clamp, region, when, rigid_clamp)
         # The impact's peak, 5 ms after the stop, is not raised by the reaction.
         assert _overall_peak_after_stop(run) <= _overall_peak_after_stop(rigid) + 1e-9, kind
+
+
+# The contact_clamp scenario's episode (no_safety, seed 0): the worker's right hand rests on the
+# engine block over screw 1 and the tool comes down onto it: a hand pinned against the cell.
+@pytest.fixture(scope="module")
+def clamp_runs():
+    runs = {}
+    for kind in ("rigid_hold", "compliant_hold"):
+        scenario = load_scenario(
+            filename=ROOT / "sims" / "scenarios.yaml", scenario_name="contact_clamp",
+            scenario_text="{safety: {collision_reaction: {kind: %s}}}" % kind)
+        runs[kind] = simulate_screwing(prepare_study(scenario), parse_method("no_safety"), seed=0)
+    return runs
+
+
+def test_a_rigid_hold_keeps_a_pinned_hand_pinned_and_the_compliant_hold_lets_it_go(clamp_runs):
+    pinned = {}
+    for kind, run in clamp_runs.items():
+        assert run.collision_stop_time is not None, kind
+        (verdict,) = [v for v in run.contact_verdicts if v.event.contact_class == "clamped_cell"]
+        assert verdict.event.region is BodyRegion.HANDS and verdict.event.robot_began
+        assert not verdict.violation, (kind, verdict.reasons)  # within Table A.2's hand limits
+        pinned[kind] = verdict
+    stop_to_end = clamp_runs["rigid_hold"].simulated_time - clamp_runs["rigid_hold"].collision_stop_time
+    assert pinned["rigid_hold"].unreleased
+    assert pinned["rigid_hold"].pinned_after_stop == pytest.approx(stop_to_end)
+    assert not pinned["compliant_hold"].unreleased
+    assert pinned["compliant_hold"].pinned_after_stop < stop_to_end
+    # The same contact: the same onset and peak before either reaction acts.
+    rigid, compliant = (pinned[k].event for k in ("rigid_hold", "compliant_hold"))
+    assert compliant.onset_time == rigid.onset_time
+    assert compliant.peak_force == pytest.approx(rigid.peak_force, rel=0.02)
