@@ -159,6 +159,12 @@ class ContactVerdict:
     pinned_after_stop: float = 0.0
     unreleased: bool = False
 
+    def as_dict(self) -> dict:
+        """The contact (`ContactEvent.as_dict`) with its verdict, for a report."""
+        return {**self.event.as_dict(), "violation": self.violation, "reasons": list(self.reasons),
+                "worker_caused": self.worker_caused, "skull": self.skull,
+                "pinned_after_stop_s": self.pinned_after_stop, "unreleased": self.unreleased}
+
 
 def _over(region: BodyRegion, force: float, pressure: float, contact: iso15066.Contact) -> bool:
     return (force > iso15066.force_limit(region, contact)

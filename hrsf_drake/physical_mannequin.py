@@ -22,7 +22,9 @@ Choices, all arguments:
 - The mannequin ignores the cell (floor, table, engine block): its posture is prescribed, and a
   foot on the floor or a thigh under the table would fight the actuators. Contacts with the robot
   stay. `hand_supports` names cell bodies that the hands do touch (rigid hydroelastic, like the
-  robot): a hand resting on the engine block can be clamped there by the robot's tool.
+  robot): a hand resting on the engine block can be clamped there by the robot's tool. The hands
+  then get skin's friction (`body_compliance.HAND_SUPPORT_FRICTION`, against the robot too): a
+  frictionless hand squeezes out sideways from under the tool instead of being pinned.
 - The plant uses SAP (implicit PD actuators need it); call before `Finalize()`.
 
 This module may use Drake but builds no Diagrams.

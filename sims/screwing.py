@@ -285,6 +285,7 @@ def summary_json(result: StudyResult, setup) -> dict:
                       "wall_time_s": r.wall_time, "realtime_factor": r.realtime_factor,
                       "contact_peaks": r.contact_peaks,
                       "collision_stop_time_s": r.collision_stop_time,
+                      "contacts": [v.as_dict() for v in r.contact_verdicts or ()],
                       "judge": r.judge.as_dict(),
                       "monitor": {k: dataclasses.asdict(v) for k, v in r.monitor.counts.items()}}
                      for r in s.runs]})

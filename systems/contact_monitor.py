@@ -308,7 +308,7 @@ class ContactMonitor(LeafSystem):
         log = context.get_abstract_state(self._events_index).get_value()
         now = self._contacts(context)
         t = context.get_time()
-        stopped = self._stop.Eval(context)[0] > 0.5
+        stopped = bool(self._stop.Eval(context)[0] > 0.5)
         events = list(log.events)
         open_ = dict(log.open)
         changed = False

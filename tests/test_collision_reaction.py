@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
+from hrsf_drake import iso15066
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.collision_stop import (
     CollisionReactionConfig, compliant_reference, retract_duration, retract_profile, retract_step)
@@ -202,8 +203,25 @@ def test_the_reactions_lower_the_clamping_force_against_the_rigid_hold(contact_r
         assert _overall_peak_after_stop(run) <= _overall_peak_after_stop(rigid) + 1e-9, kind
 
 
+def test_the_judge_counts_the_rigid_holds_push_into_the_head_not_the_workers_own(contact_runs):
+    skull = BodyRegion.SKULL_FOREHEAD
+    limit = iso15066.pressure_limit(skull, iso15066.Contact.QUASI_STATIC)
+    (rigid,) = [v for v in contact_runs["rigid_hold"].contact_verdicts if v.violation]
+    assert rigid.event.region is skull and rigid.reasons == ("hold_peak",) and rigid.skull
+    assert rigid.event.hold_push_peak_pressure > limit  # the robot moved into the head
+    assert not rigid.event.robot_began  # the head came at the nearly still robot
+    compliant = contact_runs["compliant_hold"].contact_verdicts
+    assert not any(v.violation for v in compliant)
+    (head,) = [v for v in compliant if v.event.region is skull and
+               v.event.onset_time == rigid.event.onset_time]
+    # The same impact and hold load, but the yielding robot never pushed: the worker's own.
+    assert head.event.hold_peak_pressure > limit and head.event.hold_push_peak_force == 0.0
+    assert head.worker_caused and head.event.contact_class == "worker_moving"
+
+
 # The contact_clamp scenario's episode (no_safety, seed 0): the worker's right hand rests on the
-# engine block over screw 1 and the tool comes down onto it: a hand pinned against the cell.
+# engine block over screw 1 and the tool comes down onto it: a hand pinned against the cell (about
+# 100 s each: the resting hand's hydroelastic contact is the slow part of the simulation).
 @pytest.fixture(scope="module")
 def clamp_runs():
     runs = {}
@@ -223,9 +241,11 @@ def test_a_rigid_hold_keeps_a_pinned_hand_pinned_and_the_compliant_hold_lets_it_
         assert verdict.event.region is BodyRegion.HANDS and verdict.event.robot_began
         assert not verdict.violation, (kind, verdict.reasons)  # within Table A.2's hand limits
         pinned[kind] = verdict
-    stop_to_end = clamp_runs["rigid_hold"].simulated_time - clamp_runs["rigid_hold"].collision_stop_time
+    rigid_run = clamp_runs["rigid_hold"]
+    stop_to_end = rigid_run.simulated_time - rigid_run.collision_stop_time
     assert pinned["rigid_hold"].unreleased
-    assert pinned["rigid_hold"].pinned_after_stop == pytest.approx(stop_to_end)
+    # From the monitor's first update after the stop latched (its period: the plant's step).
+    assert pinned["rigid_hold"].pinned_after_stop == pytest.approx(stop_to_end, abs=2e-3)
     assert not pinned["compliant_hold"].unreleased
     assert pinned["compliant_hold"].pinned_after_stop < stop_to_end
     # The same contact: the same onset and peak before either reaction acts.

@@ -1,9 +1,11 @@
 """Contact in the loop: the physical worker in the screwing Diagram, its contacts measured."""
 
+import json
+
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from conftest import ROOT, load_sim
 from hrsf_drake.diagrams.hrsf_screwing import prepare_study
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
 from hrsf_drake.diagrams.approaches import parse_method
@@ -37,3 +39,21 @@ def test_the_kinematic_worker_reports_no_forces():
                              scenario_text="{simulation: {max_time: 1.0}}")
     run = simulate_screwing(prepare_study(scenario), parse_method("no_safety"), seed=0)
     assert run.contact_peaks is None and run.collision_stop_time is None
+
+
+def test_summary_json_reports_each_contact_with_its_verdict(contact_run):
+    screwing = load_sim("screwing")
+    scenario = load_scenario(filename=ROOT / "sims" / "scenarios.yaml", scenario_name="contact",
+                             scenario_text="{simulation: {max_time: 4.0}}")
+    result = screwing.StudyResult("contact", [screwing.MethodSummary(contact_run.method,
+                                                                     [contact_run])], [], 0.0)
+    summary = json.loads(json.dumps(screwing.summary_json(result, prepare_study(scenario))))
+    (method,) = summary["methods"]
+    rows = method["runs"][0]["contacts"]
+    assert len(rows) == len(contact_run.contact_verdicts) == method["contacts"]["contacts"] > 0
+    for row, verdict in zip(rows, contact_run.contact_verdicts):
+        assert row["region"] == verdict.event.region.value
+        assert row["contact_class"] == verdict.event.contact_class
+        assert row["violation"] == verdict.violation and row["reasons"] == list(verdict.reasons)
+        assert row["robot_speed"] == pytest.approx(verdict.event.robot_speed)
+    assert sum(r["violation"] for r in rows) == method["contacts"]["pfl_violations"]
