@@ -6,9 +6,9 @@ the phase is coexistence while the worker walks in and collaboration from its ar
 A worker faces `FACE` (the middle of the robot's table) at its target. The thrust's duration is
 chosen so that the fingertip's peak speed is `hand_speed`: a smoothstep over T of a straight arm's
 flexion by dtheta peaks at 1.5 dtheta / T rad/s, so T = 1.5 dtheta L / hand_speed with L the arm's
-length from the shoulder to the fingertip. `rest_hand` lifts the right hand 10 cm above
-`hand_point` and lays it there, back up (the postures from `hand_placement`'s inverse
-kinematics, which uses Drake; the rest is plain numpy).
+length from the shoulder to the fingertip. `rest_hand` raises the right arm at the side, moves
+the hand 10 cm above `hand_point` and lays it there, back up (the postures from
+`hand_placement`'s inverse kinematics, which uses Drake; the rest is plain numpy).
 """
 
 from __future__ import annotations
@@ -34,12 +34,12 @@ ARM_LENGTH = 0.75
 # little below the shoulder, at the height of the tool over the block), the torso leaning in.
 THRUST_FLEXION = 1.3
 THRUST_LEAN = 0.15
-# Crouching at the block: the pelvis 0.55 m down, thighs forward, knees deeply bent.
 # rest_hand: the right arm is first raised at the side (rad), then moved over the point
 # `HAND_LIFT` (m) above it and lowered onto it: the hand meets the surface from above instead of
 # sweeping through the side of the block.
 HAND_RAISE = {"shoulder_right_abduction": 1.4, "elbow_right": 1.5}
 HAND_LIFT = 0.10
+# Crouching at the block: the pelvis 0.55 m down, thighs forward, knees deeply bent.
 CROUCH = {"pelvis_height": -0.55, "hip_left_flexion": 1.5, "hip_right_flexion": 1.5,
           "knee_left": 2.36, "knee_right": 2.36, "lumbar_pitch": 0.5, "neck_pitch": 0.3}
 

@@ -96,6 +96,11 @@ class PhysicalMannequin:
         return np.concatenate([qd, vd])
 
 
+def _proximity_geometries(plant: MultibodyPlant, inspector, bodies) -> list[GeometryId]:
+    return [g for body in bodies for g in inspector.GetGeometries(
+        plant.GetBodyFrameIdOrThrow(body.index()), Role.kProximity)]
+
+
 def add_physical_mannequin(plant: MultibodyPlant, scene_graph, *,
                            robot_instance: ModelInstanceIndex | None = None,
                            cell_instance: ModelInstanceIndex | None = None,
@@ -170,8 +175,7 @@ def add_physical_mannequin(plant: MultibodyPlant, scene_graph, *,
             raise ValueError(f"hand_supports: no cell body named {unknown}; the cell's bodies are "
                              f"{sorted(names)}")
         supports = [names[name] for name in hand_supports]
-        for geometry_id in (g for body in supports for g in inspector.GetGeometries(
-                plant.GetBodyFrameIdOrThrow(body.index()), Role.kProximity)):
+        for geometry_id in _proximity_geometries(plant, inspector, supports):
             scene_graph.AssignRole(plant.get_source_id(), geometry_id,
                                    body_compliance.robot_proximity_properties(
                                        inspector.GetShape(geometry_id)),
@@ -179,8 +183,7 @@ def add_physical_mannequin(plant: MultibodyPlant, scene_graph, *,
         hands = [plant.GetBodyByName(name, instance) for name in HANDS]
         if supports:
             # Skin grips what the hand rests on (body_compliance.HAND_SUPPORT_FRICTION).
-            for geometry_id in (g for body in hands for g in inspector.GetGeometries(
-                    plant.GetBodyFrameIdOrThrow(body.index()), Role.kProximity)):
+            for geometry_id in _proximity_geometries(plant, inspector, hands):
                 scene_graph.AssignRole(plant.get_source_id(), geometry_id,
                                        body_compliance.human_proximity_properties(
                                            compliance[geometry_id],
