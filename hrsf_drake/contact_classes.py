@@ -12,9 +12,10 @@ that, and whether the region came within `clamp_gap` of a cell surface. A contac
   and it had not stopped): a transient contact of the robot's making.
 - `worker_moving`: the person moved into a stopped or slower robot.
 - `clamped_cell`: the region was pinned between the robot and the cell (a cell surface within
-  `clamp_gap` of the region's geometry during the contact). The mannequin does not collide with
-  the cell (`physical_mannequin`), so the force of such a clamp is a lower bound; the class flags
-  it for the assessor.
+  `clamp_gap` of the region's geometry during the contact). The mannequin collides with the cell
+  only where `human.physical_hand_supports` names a body for its hands (`physical_mannequin`);
+  elsewhere it passes through, so the force of such a clamp is a lower bound; the class flags it
+  for the assessor.
 - `clamped_after_stop`: the contact began before the robot's collision stop, outlasted both the
   stop and the region's free impact (Annex A's half period pi sqrt(mu / k),
   `iso15066.impact_duration`), and the robot's hold loaded the region (rule 3): the robot held
@@ -84,7 +85,6 @@ class ContactEvent:
     peak_force: float = 0.0  # N
     peak_force_time: float = math.nan
     peak_pressure: float = 0.0  # N/cm^2
-    stopped_during: bool = False  # the collision stop latched while the contact lasted
     # The largest force and pressure in the robot's hold: after the stop latched and the region's
     # free impact (`iso15066.impact_duration`) was over.
     hold_peak_force: float = 0.0  # N
@@ -93,7 +93,8 @@ class ContactEvent:
     # person faster than `HOLD_PUSH_SPEED`: the part of the hold that the robot pushes.
     hold_push_peak_force: float = 0.0  # N
     hold_push_peak_pressure: float = 0.0  # N/cm^2
-    stop_time: float = math.nan  # s, when the collision stop latched during the contact
+    # s, when the collision stop latched while the contact lasted (NaN: it did not)
+    stop_time: float = math.nan
     clamped_cell: bool = False
 
     @property
@@ -104,6 +105,11 @@ class ContactEvent:
     def robot_began(self) -> bool:
         """The robot moved into the person: its part is the larger and it had not stopped."""
         return not self.stopped_at_onset and self.robot_speed > self.worker_speed
+
+    @property
+    def stopped_during(self) -> bool:
+        """The collision stop latched while the contact lasted."""
+        return math.isfinite(self.stop_time)
 
     @property
     def robot_hold_force(self) -> tuple[float, float]:
@@ -124,7 +130,7 @@ class ContactEvent:
     def pinned_after_stop(self, now: float) -> float:
         """How long (s) a region pinned against the cell stayed in contact after the stop latched
         (until `now` while it lasts); 0 for any other contact."""
-        if not (self.clamped_cell and math.isfinite(self.stop_time)):
+        if not (self.clamped_cell and self.stopped_during):
             return 0.0
         end = self.end_time if math.isfinite(self.end_time) else now
         return max(0.0, end - self.stop_time)
@@ -144,6 +150,7 @@ class ContactEvent:
         out = dataclasses.asdict(self)
         out["region"] = self.region.value
         out["contact_class"] = self.contact_class
+        out["stopped_during"] = self.stopped_during
         return {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in out.items()}
 
 

@@ -34,9 +34,9 @@ FREE_JOINTS = ("lumbar_pitch", "lumbar_yaw", "shoulder_right_flexion",
 NOMINAL = {"lumbar_pitch": 0.3, "shoulder_right_flexion": 1.0, "elbow_right": 0.3}
 # A person leans into a reach, never back from it, and does not twist the torso far (rad).
 LEAN = {"lumbar_pitch": (0.0, 0.8), "lumbar_yaw": (-0.6, 0.6)}
-POSITION_TOLERANCE = 0.002
-STARTS = 8  # m
+POSITION_TOLERANCE = 0.002  # m
 ORIENTATION_TOLERANCE = 0.6  # rad
+STARTS = 8  # solver starts before a point counts as out of reach
 
 
 class HandPlacementError(ValueError):

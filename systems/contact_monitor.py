@@ -175,8 +175,9 @@ class ContactMonitor(LeafSystem):
     contact of the region; from the robot into the person), then its peaks, whether and when the
     stop latched during it, the peaks in the robot's hold (all of it, and the samples at which the
     robot's contact point moved into the person faster than `HOLD_PUSH_SPEED`), and whether a cell
-    geometry came within `clamp_gap` of the region's geometry. `contact_events` is the tuple of them, the last one still open
-    (NaN `end_time`) while it lasts; without `attribution` it stays empty.
+    geometry came within `clamp_gap` of the region's geometry. `contact_events` is the tuple of
+    them, the last one still open (NaN `end_time`) while it lasts; without `attribution` it stays
+    empty.
 
     Every output is a vector with one entry per ISO/TS 15066 body region, in the order of
     `BodyRegion` (`REGIONS`). `contact_force` (N) and `contact_pressure` (N/cm^2) are the values of
@@ -337,7 +338,7 @@ class ContactMonitor(LeafSystem):
             if pressure > event.peak_pressure:
                 updates["peak_pressure"] = pressure
             if stopped and not event.stopped_at_onset and not event.stopped_during:
-                updates.update(stopped_during=True, stop_time=t)
+                updates["stop_time"] = t
             if stopped and t >= event.onset_time + self._attribution.impact_durations[r]:
                 if force > event.hold_peak_force:
                     updates["hold_peak_force"] = force

@@ -106,7 +106,7 @@ def test_the_rule_counts_the_robots_speed_peak_and_hold():
     assert judge(_event(peak_force=0.5 * (qs + transient), end_time=1.6)).violation  # > 0.5 s
     assert judge(_event(peak_force=10.0), z=0.05).reasons == ("robot_speed",)
     # The hold: the robot's part of it (it pushed into the person, or the region was pinned).
-    held = _event(robot_speed=0.0, worker_speed=0.3, stopped_during=True, stop_time=1.01,
+    held = _event(robot_speed=0.0, worker_speed=0.3, stop_time=1.01,
                   hold_peak_force=1.01 * qs, hold_push_peak_force=1.01 * qs,
                   peak_force=1.01 * qs)
     assert held.contact_class == "clamped_after_stop" and judge(held).reasons == ("hold_peak",)
