@@ -104,7 +104,7 @@ def run_episodes(task: EpisodeTask) -> list[dict]:
             continue
         row.update(terms=terms, slots=slots, judge=run.judge.as_dict(), monitor_violations=run.monitor.totals()["violations"],
                    finished=run.finished, simulated_time_s=run.simulated_time,
-                   wall_time_s=run.wall_time)
+                   wall_time_s=run.wall_time, replay_wall_time_s=run.replay_wall_time)
         rows.append(row)
     return rows
 

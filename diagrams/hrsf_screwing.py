@@ -34,9 +34,8 @@ from pydrake.systems.primitives import (
     VectorLogSink)
 
 from hrsf_drake.adversary_scripts import worker_scripts
-from hrsf_drake.laser_scanner import bounding_radius
 from hrsf_drake.mutations import NO_MUTATION, Mutation
-from hrsf_drake.mannequin import add_mannequin, region_geometries, worker_model_name
+from hrsf_drake.mannequin import add_mannequin, worker_model_name
 from hrsf_drake.physical_mannequin import PhysicalMannequin, add_physical_mannequin
 from hrsf_drake.presence import MonitoredArea
 from hrsf_drake.safety_methods import SafetyMethod
@@ -46,7 +45,6 @@ from hrsf_drake.timing import Timing
 from hrsf_drake.diagrams.approach_base import Approach, ApproachInputs
 from hrsf_drake.diagrams.approaches import approach_of
 from hrsf_drake.diagrams.cell_coverage import check_diagram_coverage
-from hrsf_drake.diagrams.judge import add_judge_recorder
 from hrsf_drake.diagrams.study_setup import (  # noqa: F401 (re-exported for the callers)
     StudySetup, method_preset, prepare_study)
 from hrsf_drake.diagrams.workers import Workers, add_kinematic_workers
@@ -57,6 +55,8 @@ from hrsf_drake.diagrams.physical_worker import (
 from hrsf_drake.systems.human_motion import HumanMotion
 from hrsf_drake.systems.protective_hull import ProtectiveHull
 from hrsf_drake.systems.safety_monitor import DangerModel, SafetyMonitor
+from hrsf_drake.diagrams.truth_monitors import (
+    TruthReplay, add_truth_logs, add_truth_monitors, truth_geometries)
 from hrsf_drake.systems.separation_monitor import SsmParameters
 from hrsf_drake.systems.trajectory_time_scaler import TrajectoryTimeScaler
 
@@ -76,7 +76,7 @@ class HrsfScrewingDiagram:
     human_plant: MultibodyPlant
     human_motion: HumanMotion
     scaler: TrajectoryTimeScaler
-    safety_monitor: SafetyMonitor
+    safety_monitor: SafetyMonitor | None  # None where the truth is replayed after the run
     timing: Timing
     ssm_parameters: SsmParameters | None
     logs: dict[str, VectorLogSink]
@@ -85,6 +85,9 @@ class HrsfScrewingDiagram:
     seeded: list = dataclasses.field(default_factory=list)  # systems with a per-run seed
     physical: PhysicalMannequin | None = None  # the worker in the robot's plant, if physical
     workers: Workers | None = None  # the kinematic workers (None with a physical one)
+    # The SafetyMonitor and the judge's recorder replayed after the run, where they are not in the
+    # loop (diagrams/truth_monitors.py).
+    truth_replay: TruthReplay | None = None
 
     def new_context(self, seed: int, home: np.ndarray):
         """A Context for one run: the worker and the perception's errors drawn from `seed`, the
@@ -109,7 +112,7 @@ class HrsfScrewingDiagram:
         return context
 
 
-def _human_geometry_filter(scene_graph: SceneGraph, human_plant: MultibodyPlant, instance):
+def _human_geometry_filter(scene_graph: SceneGraph, human_plant: MultibodyPlant, instance) -> None:
     """The kinematic worker is seen by cameras and monitors but never touches the robot plant's
     contact solver: its geometry is filtered against everything."""
     inspector = scene_graph.model_inspector()
@@ -118,13 +121,13 @@ def _human_geometry_filter(scene_graph: SceneGraph, human_plant: MultibodyPlant,
     scene_graph.collision_filter_manager().Apply(
         CollisionFilterDeclaration().ExcludeBetween(GeometrySet(human_ids), everything)
         .ExcludeWithin(GeometrySet(human_ids)))
-    return human_ids
 
 
 def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: int = 0, *,
                                 bypass_limiter: bool = False,
                                 monitored_area: MonitoredArea | None = None,
-                                mutation: Mutation | None = None) -> HrsfScrewingDiagram:
+                                mutation: Mutation | None = None,
+                                truth_in_loop: bool = False) -> HrsfScrewingDiagram:
     """The screwing Diagram for one safety approach; its default Context has the worker of `seed`
     (`HrsfScrewingDiagram.new_context` makes one for any seed).
 
@@ -133,6 +136,9 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     `monitored_area` (for the perception approaches' PresenceTracker): by default the camera's
     presence zone in the cell (`cell_coverage.camera_presence_area`).
     `mutation` injects one defect (`hrsf_drake.mutations`) for the mutation tests of the judge.
+    `truth_in_loop` keeps the SafetyMonitor and the judge's recorder in this Diagram with a
+    kinematic worker too (by default they are replayed after the run from its log; with a physical
+    worker they are always in the loop).
     """
     scenario = setup.scenario
     safety = scenario.safety
@@ -152,7 +158,6 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
                                           hand_supports=scenario.human.physical_hand_supports)
         human_plant, human = robot.plant, physical.instance
         robot.plant.Finalize()
-        human_ids = list(physical.geometry_regions)
     else:
         # A kinematic worker in a plant of its own: seen by sensors and monitors, never touched.
         human_plant = MultibodyPlant(0.0)
@@ -163,7 +168,8 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         human = humans[0]
         human_plant.Finalize()
         robot.plant.Finalize()
-        human_ids = [g for h in humans for g in _human_geometry_filter(scene_graph, human_plant, h)]
+        for h in humans:
+            _human_geometry_filter(scene_graph, human_plant, h)
     control = add_joint_controller(builder, robot, scenario.robot)
 
     # The worker(s).
@@ -240,28 +246,25 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     danger = DangerModel(distance_near=danger_terms.terms(0.0).total,
                          distance_far=danger_terms.terms(math.inf).total,
                          reaction_time=timing.reaction_time)
-    inspector = scene_graph.model_inspector()
-    robot_ids = instance_geometries(robot.plant, inspector, robot.model.robot, Role.kProximity)
-    human_regions = {g: r for h in (humans if physical is None else [human])
-                     for g, r in region_geometries(human_plant, inspector, h,
-                                                   Role.kProximity).items()}
     if workers is not None:
         # A closed-loop worker stands outside the approach's configured S_p (its own S_p where it
         # has none: the danger distance).
         workers.connect_protective_distance(builder, danger.distance_far if ssm_parameters is None
                                             else ssm_parameters.terms(math.inf).total)
-    radii = {gid: bounding_radius(inspector.GetShape(gid)) for gid in robot_ids + human_ids}
-    safety_monitor = builder.AddNamedSystem("safety_monitor", SafetyMonitor(
-        robot_model=setup.robot_model, spheres=setup.spheres, robot_geometries=robot_ids,
-        human_geometries=human_regions, geometry_radii=radii, preset=setup.preset,
-        danger=danger, period=scenario.monitor.period,
-        speed_tolerance=scenario.monitor.speed_tolerance,
-        pair_distance=scenario.monitor.pair_distance))
-    builder.Connect(scene_graph.get_query_output_port(),
-                    safety_monitor.GetInputPort("query_object"))
-    builder.Connect(robot.plant.get_state_output_port(robot.model.robot),
-                    safety_monitor.GetInputPort("robot_state"))
-
+    robot_state = robot.plant.get_state_output_port(robot.model.robot)
+    truth_replay = safety_monitor = None
+    if physical is None and not truth_in_loop:
+        # The truth blocks replay the loop's log after the run (diagrams/truth_monitors.py).
+        logs.update(add_truth_logs(builder, setup=setup, robot_state_port=robot_state,
+                                   human_position_port=workers.plant_position))
+        truth_replay = TruthReplay(setup, danger, len(humans))
+    else:
+        geometries = truth_geometries(scene_graph, robot.plant, robot.model.robot, human_plant,
+                                      humans if physical is None else [human])
+        safety_monitor, truth = add_truth_monitors(
+            builder, setup=setup, danger=danger, geometries=geometries,
+            query_port=scene_graph.get_query_output_port(), robot_state_port=robot_state)
+        logs.update(truth)
     if physical is not None:
         contact_monitor = add_contact_monitor(builder, robot, physical,
                                               torque_stop.GetOutputPort("stop"), human_motion)
@@ -270,28 +273,17 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         logs["contact_force"] = LogVectorOutput(contact_monitor.GetOutputPort("contact_force"),
                                                 builder, log_period)
 
-    # The approach-independent judge's recorder: the truth at <= 5 ms, judged after the run.
-    logs.update(add_judge_recorder(
-        builder, scenario=scenario, robot_model=setup.robot_model, spheres=setup.spheres,
-        robot_geometries=robot_ids, human_geometries=human_regions, geometry_radii=radii,
-        query_port=scene_graph.get_query_output_port(),
-        robot_state_port=robot.plant.get_state_output_port(robot.model.robot)))
-    # The monitor reads the recorder's distances and speed (the same search) instead of its own.
-    builder.Connect(builder.GetSubsystemByName("judge_recorder").GetOutputPort("judge_sample"),
-                    safety_monitor.GetInputPort("judge_sample"))
-
     for name, port in (
             ("iiwa_state", robot.plant.get_state_output_port(robot.model.robot)),
             ("path_state", scaler.GetOutputPort("path_state")),
             ("commanded_speed", scaler.GetOutputPort("commanded_speed")),
-            ("phase", human_motion.GetOutputPort("phase")),
-            ("true_distance", safety_monitor.GetOutputPort("true_distance")),
-            ("robot_speed", safety_monitor.GetOutputPort("robot_speed"))):
+            ("phase", human_motion.GetOutputPort("phase"))):
         logs[name] = LogVectorOutput(port, builder, log_period)
     # What a run reads back, exported as <block>.<signal>.
     exported = [("time_scaler.finished", scaler.GetOutputPort("finished")),
-                ("safety_monitor.report", safety_monitor.GetOutputPort("report")),
                 ("approach.speed_cap", cap_port)]
+    if safety_monitor is not None:
+        exported.append(("safety_monitor.report", safety_monitor.GetOutputPort("report")))
     if physical is not None:
         exported += [(f"collision_stop.{name}", torque_stop.GetOutputPort(name))
                      for name in ("stop", "stop_time")]
@@ -306,7 +298,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         human_plant=human_plant, human_motion=human_motion, scaler=scaler,
         safety_monitor=safety_monitor, timing=timing, ssm_parameters=ssm_parameters, logs=logs,
         systems=systems, approach=approach, seeded=added.seeded, physical=physical,
-        workers=workers)
+        workers=workers, truth_replay=truth_replay)
     # Refuse an approach whose worker can reach its S_p envelope unseen (before any simulation).
     check_diagram_coverage(setup, parts)
     return parts

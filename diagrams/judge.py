@@ -1,13 +1,11 @@
-"""The approach-independent judge in a screwing Diagram: its recorder and log beside the loop, and the
-judgement of a finished run's log."""
+"""The approach-independent judge of a screwing run: the judgement of a finished run's log (its recorder
+and log: diagrams/truth_monitors.py)."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from hrsf_drake import timing
 from hrsf_drake.body_regions import BodyRegion
@@ -16,24 +14,7 @@ from hrsf_drake.judge import JudgeReport, judge_run
 from hrsf_drake.safety_methods import SafetyMethod
 from hrsf_drake.scenario import Scenario
 from hrsf_drake.speed_presets import SpeedPreset
-from hrsf_drake.systems.judge_recorder import JudgeRecorder
-
-JUDGE_LOG = "judge_sample"
-
-
-def add_judge_recorder(builder: DiagramBuilder, *, scenario: Scenario, robot_model, spheres,
-                       robot_geometries, human_geometries: dict, geometry_radii: dict,
-                       query_port, robot_state_port) -> dict[str, VectorLogSink]:
-    """Adds the JudgeRecorder (fed the true scene and the robot's true state) and its log at the
-    judge's period. Nothing of the safety approach goes in. Returns the logs by name."""
-    period = scenario.judge.period
-    recorder = builder.AddNamedSystem("judge_recorder", JudgeRecorder(
-        robot_model=robot_model, spheres=spheres, robot_geometries=robot_geometries,
-        human_geometries=human_geometries, geometry_radii=geometry_radii, period=period,
-        pair_distance=scenario.monitor.pair_distance))
-    builder.Connect(query_port, recorder.GetInputPort("query_object"))
-    builder.Connect(robot_state_port, recorder.GetInputPort("robot_state"))
-    return {JUDGE_LOG: LogVectorOutput(recorder.GetOutputPort("judge_sample"), builder, period)}
+from hrsf_drake.diagrams.truth_monitors import JUDGE_LOG
 
 
 def robot_uncertainty(scenario: Scenario) -> float:

@@ -19,6 +19,7 @@ from hrsf_drake.safety_methods import SafetyMethod
 from hrsf_drake.systems.safety_monitor import MonitorState
 from hrsf_drake.diagrams.judge import declared_reaction, judge_contact_events, judge_logged_run
 from hrsf_drake.diagrams.ssm_terms import limiting_slot_terms
+from hrsf_drake.diagrams.truth_monitors import TRUTH_HUMAN_POSITION, TRUTH_ROBOT_STATE
 from hrsf_drake.diagrams.hrsf_screwing import (
     CONTACT_PEAKS, HrsfScrewingDiagram, StudySetup, Timing, build_hrsf_screwing_diagram)
 
@@ -50,6 +51,8 @@ class ScrewingRun:
     contact_verdicts: list | None = None
     # The approach-independent judge's report on the run (hrsf_drake/judge.py).
     judge: JudgeReport | None = None
+    # s spent replaying the truth blocks after the loop (0 where they ran in it; not in wall_time).
+    replay_wall_time: float = 0.0
 
     @property
     def realtime_factor(self) -> float:
@@ -154,7 +157,15 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
         cycle = measure_cycle_time(times, state[:n], setup.path.home)
     except ValueError:
         cycle = None
-    monitor = read("safety_monitor.report")
+    replay_wall = 0.0
+    if parts.truth_replay is not None:
+        replayed = parts.truth_replay.replay(logs, t)
+        for name in (TRUTH_ROBOT_STATE, TRUTH_HUMAN_POSITION):  # its input, not a result
+            del logs[name]
+        logs.update(replayed.logs)
+        monitor, replay_wall = replayed.report, replayed.wall_time
+    else:
+        monitor = read("safety_monitor.report")
     s_p = None
     if parts.ssm_parameters is not None:
         s_p = parts.ssm_parameters.terms(math.inf).total
@@ -174,6 +185,6 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
                        protective_distance=s_p, monitor=monitor, logs=logs,
                        contact_peaks=contact_peaks, collision_stop_time=stop_time,
                        contact_events=events, contact_verdicts=verdicts,
-                       judge=judge_logged_run(logs, scenario, setup.preset,
+                       replay_wall_time=replay_wall, judge=judge_logged_run(logs, scenario, setup.preset,
                                               declared_reaction(method, scenario),
                                               contact_verdicts=verdicts))

@@ -31,6 +31,7 @@ class Workers:
     position: OutputPort  # every worker's joint positions, one instance after the other
     phase: OutputPort  # the first worker's phase
     protective_distance: InputPort | None  # the closed-loop worker's S_p input, if any
+    plant_position: OutputPort  # the human plant's q (every worker, in the plant's order)
 
     def set_seed(self, root_context, human, seed: int, *, duration: float) -> None:
         """Draws every worker of this Context from `seed`."""
@@ -90,7 +91,7 @@ def add_kinematic_workers(builder: DiagramBuilder, *, setup, human_plant, instan
     to_pose = builder.AddNamedSystem("human_geometry_pose",
                                      MultibodyPositionToGeometryPose(human_plant))
     if len(systems) == 1:
-        position = systems[0].GetOutputPort("human_position")
+        position = plant_position = systems[0].GetOutputPort("human_position")
         builder.Connect(position, to_pose.get_input_port())
     else:
         sizes = [human_plant.num_positions(i) for i in instances]
@@ -101,7 +102,8 @@ def add_kinematic_workers(builder: DiagramBuilder, *, setup, human_plant, instan
         to_plant = builder.AddNamedSystem("human_plant_order",
                                           MatrixGain(_plant_order(human_plant, instances)))
         builder.Connect(position, to_plant.get_input_port())
-        builder.Connect(to_plant.get_output_port(), to_pose.get_input_port())
+        plant_position = to_plant.get_output_port()
+        builder.Connect(plant_position, to_pose.get_input_port())
     builder.Connect(to_pose.get_output_port(),
                     scene_graph.get_source_pose_port(human_plant.get_source_id()))
-    return Workers(systems, position, systems[0].GetOutputPort("phase"), sp_port)
+    return Workers(systems, position, systems[0].GetOutputPort("phase"), sp_port, plant_position)

@@ -3,7 +3,12 @@
 Prints, all measured in this one process (so that the ratios hold on a noisy machine):
 - the real-time factor of the nominal Diagram (plant and controller on the fixed trajectory, no safety
   logic) as the baseline, and of the whole HRSF loop with the method of `--method` (default: oracle
-  body part segmentation; a plain method name runs the network and the camera), with their ratio;
+  body part segmentation; a plain method name runs the network and the camera), with their ratio.
+  The loop is the safety logic at its real rates (camera frames, the PLC cycle, the time scaler),
+  the plant and controller, the workers and the loop's loggers; the ground-truth blocks beside it
+  (SafetyMonitor, the judge's recorder) are replayed after the run from the loop's 5 ms log, as in
+  a campaign (diagrams/truth_monitors.py): their time is printed apart, and the whole episode's
+  real-time factor with it; the same loop with those blocks inside it is timed too;
 - the cost per call of the ProtectiveHull (cuboid and capsules), the SeparationMonitor and the
   VelocityLimiter, evaluated on fixed inputs with the caches invalidated each call.
 
@@ -23,7 +28,7 @@ import numpy as np
 
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.body_slots import NUM_SLOTS
-from hrsf_drake.diagrams.hrsf_screwing import prepare_study
+from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
 from hrsf_drake.diagrams.nominal_screwing import simulate_nominal
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
@@ -118,13 +123,21 @@ def main(argv: list[str] | None = None) -> int:
     setup = prepare_study(scenario)
     duration = 3.0 if args.quick else min(20.0, setup.path.nominal_duration)
     baseline = nominal_realtime_factor(scenario, setup, duration)
-    run = simulate_screwing(setup, parse_method(args.method), seed=0)
+    method = parse_method(args.method)
+    run = simulate_screwing(setup, method, seed=0)
+    inside = simulate_screwing(setup, method, seed=0, parts=build_hrsf_screwing_diagram(
+        setup, method, 0, truth_in_loop=True))
     loop = run.realtime_factor
+    episode = run.simulated_time / (run.wall_time + run.replay_wall_time)
     print(f"scenario {name!r}, method {args.method}")
     print(f"real-time factor, nominal Diagram (plant + controller, baseline): {baseline:6.2f}")
-    print(f"real-time factor, whole HRSF loop ({parse_method(args.method).title}): {loop:6.2f} "
-          f"({run.simulated_time:.1f} s simulated in {run.wall_time:.1f} s, monitors included)")
+    print(f"real-time factor, whole HRSF loop ({method.title}): {loop:6.2f} "
+          f"({run.simulated_time:.1f} s simulated in {run.wall_time:.1f} s; the truth blocks "
+          f"replayed after it in {run.replay_wall_time:.1f} s)")
     print(f"ratio loop / baseline: {loop / baseline:.3f}")
+    print(f"real-time factor, whole episode (loop + replay of the truth blocks): {episode:6.2f}")
+    print(f"real-time factor, the loop with the truth blocks inside it: "
+          f"{inside.realtime_factor:6.2f} (ratio {inside.realtime_factor / baseline:.3f})")
     print("\ncost per call (median of 5 batches), and as a share of one 1 ms robot control step:")
     calls = 200 if args.quick else 2000
     for block, cost in block_costs(setup, calls).items():

@@ -38,7 +38,9 @@ def fingerprint(approach: str, worker: str, seed: int) -> dict:
     parts = build_hrsf_screwing_diagram(setup, method, seed, mutation=NO_MUTATION)
     run = simulate_screwing(setup, method, seed, parts=parts)
     return {"judge": run.judge.as_dict(), "monitor": run.monitor.totals(), "finished": run.finished,
-            "simulated_time": run.simulated_time, "wall_time": run.wall_time,
+            "simulated_time": run.simulated_time,
+            # The whole episode's time: the loop and the truth blocks' replay after it.
+            "wall_time": run.wall_time + run.replay_wall_time,
             "logs": {name: (t, np.asarray(v)) for name, (t, v) in run.logs.items()}}
 
 

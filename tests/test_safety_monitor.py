@@ -59,7 +59,7 @@ def test_the_monitor_reads_the_same_distances_and_speed_from_the_recorder(setup)
     from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram
 
     method = parse_method("no_safety")
-    parts = build_hrsf_screwing_diagram(setup, method, 1)
+    parts = build_hrsf_screwing_diagram(setup, method, 1, truth_in_loop=True)
     simulator = Simulator(parts.diagram, parts.new_context(1, setup.path.home))
     simulator.AdvanceTo(4.0)
     monitor = parts.safety_monitor
