@@ -113,9 +113,9 @@ def build_contact_experiment(config: ContactStudyConfig, path: LinePath, *, regi
         path, default_profile, period=config.safety_period,
         stop_deceleration=config.collision_stop.stop_deceleration))
     builder.Connect(motion.GetOutputPort("desired_state"),
-                    control.controller.get_input_port_desired_state())
+                    control.desired_state)
     builder.Connect(motion.GetOutputPort("desired_acceleration"),
-                    control.controller.get_input_port_desired_acceleration())
+                    control.desired_acceleration)
     stop = config.collision_stop
     torque_stop = builder.AddNamedSystem("torque_stop", ExternalTorqueStop(
         plant.num_velocities(iiwa), stop.torque_limit, config.safety_period,

@@ -191,9 +191,9 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         max_path_acceleration=scenario.time_scaler.max_path_acceleration))
     if physical is None:
         builder.Connect(scaler.GetOutputPort("desired_state"),
-                        control.controller.get_input_port_desired_state())
+                        control.desired_state)
         builder.Connect(scaler.GetOutputPort("desired_acceleration"),
-                        control.controller.get_input_port_desired_acceleration())
+                        control.desired_acceleration)
     else:
         collision = add_collision_reaction(builder, scenario, robot, control, scaler)
         torque_stop = collision.stop

@@ -43,9 +43,9 @@ def build_nominal_screwing_diagram(scenario: Scenario, path: ScrewingPath) -> No
     acceleration_source = builder.AddNamedSystem(
         "nominal_acceleration", TrajectorySource(trajectory.derivative(2)))
     builder.Connect(state_source.get_output_port(),
-                    control.controller.get_input_port_desired_state())
+                    control.desired_state)
     builder.Connect(acceleration_source.get_output_port(),
-                    control.controller.get_input_port_desired_acceleration())
+                    control.desired_acceleration)
     state_log = LogVectorOutput(robot.plant.get_state_output_port(robot.model.robot), builder,
                                 STATE_LOG_PERIOD)
     state_log.set_name("iiwa_state_log")

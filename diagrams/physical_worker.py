@@ -143,9 +143,9 @@ def add_collision_reaction(builder: DiagramBuilder, scenario: Scenario, robot: R
     builder.Connect(torque_stop.GetOutputPort("stop"), reaction.GetInputPort("stop"))
     builder.Connect(external_torque, reaction.GetInputPort("external_torque"))
     builder.Connect(reaction.GetOutputPort("held_state"),
-                    control.controller.get_input_port_desired_state())
+                    control.desired_state)
     builder.Connect(reaction.GetOutputPort("held_acceleration"),
-                    control.controller.get_input_port_desired_acceleration())
+                    control.desired_acceleration)
     return CollisionReactionParts(stop=torque_stop, reaction=reaction)
 
 

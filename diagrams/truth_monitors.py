@@ -17,7 +17,6 @@ from __future__ import annotations
 import dataclasses
 import time
 
-import numpy as np
 from pydrake.geometry import Role, SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator

@@ -48,9 +48,9 @@ class Scene:
         self.profile = TrapezoidProfile(0.0, LINE_LENGTH, 0.1, 1.0)
         motion = builder.AddSystem(StoppablePathMotion(self.path, self.profile, period=0.001))
         builder.Connect(motion.GetOutputPort("desired_state"),
-                        control.controller.get_input_port_desired_state())
+                        control.desired_state)
         builder.Connect(motion.GetOutputPort("desired_acceleration"),
-                        control.controller.get_input_port_desired_acceleration())
+                        control.desired_acceleration)
         no_stop = builder.AddSystem(ConstantVectorSource(np.zeros(1)))
         builder.Connect(no_stop.get_output_port(), motion.GetInputPort("stop"))
         self.monitor = builder.AddSystem(ContactMonitor(

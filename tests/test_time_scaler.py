@@ -130,9 +130,9 @@ def test_closed_loop_robot_surface_stays_under_the_cap(path_setup):
     cap = builder.AddSystem(ConstantVectorSource([0.25]))
     builder.Connect(cap.get_output_port(), scaler.get_input_port())
     builder.Connect(scaler.GetOutputPort("desired_state"),
-                    control.controller.get_input_port_desired_state())
+                    control.desired_state)
     builder.Connect(scaler.GetOutputPort("desired_acceleration"),
-                    control.controller.get_input_port_desired_acceleration())
+                    control.desired_acceleration)
     log = LogVectorOutput(robot_plant.plant.get_state_output_port(robot_plant.model.robot),
                           builder, 0.005)
     diagram = builder.Build()
