@@ -37,7 +37,7 @@ def add_robot_plant(builder: DiagramBuilder, robot: RobotConfig,
 
 @dataclasses.dataclass
 class JointController:
-    controller: Diagram  # an InverseDynamicsController, or its PD form (`_pd_inverse_dynamics`)
+    controller: Diagram  # an InverseDynamicsController, or its PD form (`_PdInverseDynamics`)
     # The controller's own model of the robot (kept alive here: the controller holds a reference).
     control_plant: MultibodyPlant
 
@@ -50,38 +50,42 @@ class JointController:
         return self.controller.GetInputPort("desired_acceleration")
 
 
-def _pd_inverse_dynamics(control_plant: MultibodyPlant, kp: np.ndarray,
-                         kd: np.ndarray) -> Diagram:
+class _PdInverseDynamics(Diagram):
     """Drake's InverseDynamicsController with reference acceleration and ki = 0, from C++
     primitives and without its PID's integral state: vd = vd_ref + kp (q_d - q) + kd (v_d - v),
     then inverse dynamics and B⁻¹ (drake: inverse_dynamics_controller.cc, pid_controller.cc). Its
     outputs are those of the controller bit for bit (x_d + (-x) is x_d - x; the zero gains add
     exact zeros); without a continuous state the simulator integrates nothing between events."""
-    n = len(kp)
-    builder = DiagramBuilder()
-    negate = builder.AddNamedSystem("-x", Gain(-1.0, 2 * n))
-    error = builder.AddNamedSystem("x_d - x", Adder(2, 2 * n))
-    gains = builder.AddNamedSystem("kp kd", MatrixGain(np.hstack([np.diag(kp), np.diag(kd)])))
-    accel = builder.AddNamedSystem("+", Adder(2, n))
-    inverse_dynamics = builder.AddNamedSystem("InverseDynamics", InverseDynamics(
-        control_plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics))
-    B = control_plant.MakeActuationMatrix()
-    if not (np.isin(B, (0.0, 1.0)).all() and (B.sum(axis=0) == 1).all()
-            and (B.sum(axis=1) == 1).all()):
-        raise ValueError("the PD controller needs one actuator per joint (B a permutation)")
-    b_inv = builder.AddNamedSystem("B⁻¹", MatrixGain(B.T))  # a permutation's inverse, exactly
-    builder.Connect(negate.get_output_port(), error.get_input_port(1))
-    builder.Connect(error.get_output_port(), gains.get_input_port())
-    builder.Connect(gains.get_output_port(), accel.get_input_port(0))
-    builder.Connect(accel.get_output_port(),
-                    inverse_dynamics.get_input_port_desired_acceleration())
-    builder.Connect(inverse_dynamics.get_output_port_generalized_force(), b_inv.get_input_port())
-    state = builder.ExportInput(negate.get_input_port(), "estimated_state")
-    builder.ConnectInput(state, inverse_dynamics.get_input_port_estimated_state())
-    builder.ExportInput(error.get_input_port(0), "desired_state")
-    builder.ExportInput(accel.get_input_port(1), "desired_acceleration")
-    builder.ExportOutput(b_inv.get_output_port(), "actuation")
-    return builder.Build()
+
+    def __init__(self, control_plant: MultibodyPlant, kp: np.ndarray, kd: np.ndarray):
+        super().__init__()
+        n = len(kp)
+        B = control_plant.MakeActuationMatrix()
+        if not (np.isin(B, (0.0, 1.0)).all() and (B.sum(axis=0) == 1).all()
+                and (B.sum(axis=1) == 1).all()):
+            raise ValueError("the PD controller needs one actuator per joint (B a permutation)")
+        builder = DiagramBuilder()
+        negate = builder.AddNamedSystem("-x", Gain(-1.0, 2 * n))
+        error = builder.AddNamedSystem("x_d - x", Adder(2, 2 * n))
+        gains = builder.AddNamedSystem("kp kd", MatrixGain(np.hstack([np.diag(kp), np.diag(kd)])))
+        accel = builder.AddNamedSystem("+", Adder(2, n))
+        inverse_dynamics = builder.AddNamedSystem("InverseDynamics", InverseDynamics(
+            control_plant, InverseDynamics.InverseDynamicsMode.kInverseDynamics))
+        b_inv = builder.AddNamedSystem("B⁻¹", MatrixGain(B.T))  # a permutation's inverse
+        builder.Connect(negate.get_output_port(), error.get_input_port(1))
+        builder.Connect(error.get_output_port(), gains.get_input_port())
+        builder.Connect(gains.get_output_port(), accel.get_input_port(0))
+        builder.Connect(accel.get_output_port(),
+                        inverse_dynamics.get_input_port_desired_acceleration())
+        builder.Connect(inverse_dynamics.get_output_port_generalized_force(),
+                        b_inv.get_input_port())
+        state = builder.ExportInput(negate.get_input_port(), "estimated_state")
+        builder.ConnectInput(state, inverse_dynamics.get_input_port_estimated_state())
+        builder.ExportInput(error.get_input_port(0), "desired_state")
+        builder.ExportInput(accel.get_input_port(1), "desired_acceleration")
+        builder.ExportOutput(b_inv.get_output_port(), "actuation")
+        builder.BuildInto(self)
+        self._control_plant = control_plant  # inverse dynamics refers to it: alive with us
 
 
 def add_joint_controller(builder: DiagramBuilder, robot_plant: RobotPlant,
@@ -97,7 +101,7 @@ def add_joint_controller(builder: DiagramBuilder, robot_plant: RobotPlant,
     n = control_plant.num_positions()
     kp, kd = np.full(n, robot.kp), np.full(n, robot.kd)
     if robot.ki == 0:
-        controller = _pd_inverse_dynamics(control_plant, kp, kd)
+        controller = _PdInverseDynamics(control_plant, kp, kd)
     else:
         controller = InverseDynamicsController(control_plant, kp=kp, ki=np.full(n, robot.ki),
                                                kd=kd, has_reference_acceleration=True)
