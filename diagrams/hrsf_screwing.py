@@ -112,11 +112,19 @@ class HrsfScrewingDiagram:
         return context
 
 
-def _human_geometry_filter(scene_graph: SceneGraph, human_plant: MultibodyPlant, instance) -> None:
+def _keep_human_out_of_contact(scene_graph: SceneGraph, human_plant: MultibodyPlant, instance, *,
+                               proximity: bool) -> None:
     """The kinematic worker is seen by cameras and monitors but never touches the robot plant's
-    contact solver: its geometry is filtered against everything."""
+    contact solver: its geometry is filtered against everything where the truth blocks query it in
+    this SceneGraph (`proximity`), else it has no proximity role here at all (the replay has its
+    own SceneGraph; nothing in the loop asks this one for the worker's distances), which keeps
+    it out of the contact engine's broad phase."""
     inspector = scene_graph.model_inspector()
     human_ids = instance_geometries(human_plant, inspector, instance, Role.kProximity)
+    if not proximity:
+        for geometry in human_ids:
+            scene_graph.RemoveRole(human_plant.get_source_id(), geometry, Role.kProximity)
+        return
     everything = GeometrySet(inspector.GetAllGeometryIds())
     scene_graph.collision_filter_manager().Apply(
         CollisionFilterDeclaration().ExcludeBetween(GeometrySet(human_ids), everything)
@@ -169,7 +177,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         human_plant.Finalize()
         robot.plant.Finalize()
         for h in humans:
-            _human_geometry_filter(scene_graph, human_plant, h)
+            _keep_human_out_of_contact(scene_graph, human_plant, h, proximity=truth_in_loop)
     control = add_joint_controller(builder, robot, scenario.robot)
 
     # The worker(s).
