@@ -149,7 +149,8 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
                                           robot_instance=robot.model.robot,
                                           cell_instance=robot.model.cell,
                                           effort_scale=scenario.human.physical_effort_scale,
-                                          hand_supports=scenario.human.physical_hand_supports)
+                                          hand_supports=scenario.human.physical_hand_supports,
+                                          stature=scenario.human.stature)
         human_plant, human = robot.plant, physical.instance
         robot.plant.Finalize()
         human_ids = list(physical.geometry_regions)
@@ -158,7 +159,8 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         human_plant = MultibodyPlant(0.0)
         human_plant.set_name("human_plant")
         human_plant.RegisterAsSourceForSceneGraph(scene_graph)
-        humans = [add_mannequin(human_plant, scene_graph, model_name=worker_model_name(i))
+        humans = [add_mannequin(human_plant, scene_graph, model_name=worker_model_name(i),
+                                stature=setup.mannequin.stature)
                   for i in range(len(setup.mannequin.instances))]
         human = humans[0]
         human_plant.Finalize()

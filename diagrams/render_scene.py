@@ -31,6 +31,7 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
 from hrsf_drake import mannequin
+from hrsf_drake.mannequin_scaling import REFERENCE_STATURE
 from hrsf_drake.camera_config import CameraConfig, CameraIntrinsics
 from hrsf_drake.cell_model import add_robot_and_cell
 from hrsf_drake.perception import ground_truth
@@ -76,13 +77,15 @@ def _vtk_params(environment: Environment | None) -> RenderEngineVtkParams:
 
 
 class RenderScene:
-    """The cell, the mannequin and a camera in a Diagram, with a Context to render frames from."""
+    """The cell, the mannequin (of `stature`, m) and a camera in a Diagram, with a Context to
+    render frames from."""
 
-    def __init__(self, camera_config: CameraConfig, environment: Environment | None = None):
+    def __init__(self, camera_config: CameraConfig, environment: Environment | None = None, *,
+                 stature: float = REFERENCE_STATURE):
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
         cell = add_robot_and_cell(plant)
-        self.worker = mannequin.add_mannequin(plant, scene_graph)
+        self.worker = mannequin.add_mannequin(plant, scene_graph, stature=stature)
         self.robot_instance = cell.robot
         self.known_labels = ground_truth.model_labels(plant, (cell.robot, cell.cell))
         for i, c in enumerate(environment.clutter if environment else ()):

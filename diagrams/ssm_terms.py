@@ -45,9 +45,10 @@ def error_distribution(method: SafetyMethod, preset: MethodPreset, scenario) -> 
 
 
 @functools.cache
-def _radii() -> dict:
-    """The keypoint radii of the mannequin model (the same model in every study)."""
-    return keypoint_radii(make_mannequin_model())
+def _radii(stature: float) -> dict:
+    """The keypoint radii of the mannequin model of the worker's `stature` (m): r scales with the
+    body, and a taller worker's larger r is the one that keeps Z_d conservative for it."""
+    return keypoint_radii(make_mannequin_model(stature=stature))
 
 
 def hull_boxes(setup) -> np.ndarray:
@@ -116,7 +117,8 @@ def ssm_terms(setup, method: SafetyMethod, preset: MethodPreset, timing) -> SsmT
     # Z_d per slot: the p99 of the error's norm, plus the body radius around keypoints (for a
     # method whose points are keypoints: joint centres inside the body).
     errors = error_distribution(method, preset, scenario)
-    radii = _radii() if method.perception.spec.truth_points is TruthPoints.KEYPOINTS else {}
+    keypoints = method.perception.spec.truth_points is TruthPoints.KEYPOINTS
+    radii = _radii(scenario.human.stature) if keypoints else {}
     z_d = []
     lines.append(f"Z_d = p{100 * ssm_bounds.Z_D_QUANTILE:g}(|e|)"
                  + (" + r (the region's radius around its keypoints)" if radii else "")

@@ -62,7 +62,7 @@ def prepare_study(scenario: Scenario) -> StudySetup:
     return StudySetup(
         scenario=scenario, path=path, geometric_path=geometric, speed_table=table,
         robot_model=robot_model, spheres=spheres,
-        mannequin=make_mannequin_model(worker_count(scenario.human)),
+        mannequin=make_mannequin_model(worker_count(scenario.human), scenario.human.stature),
         preset=preset, X_WC=X_WC,
         braking_time=braking_bound(
             table.s, table.g, max_path_acceleration=scenario.time_scaler.max_path_acceleration,

@@ -9,6 +9,10 @@ flexion by dtheta peaks at 1.5 dtheta / T rad/s, so T = 1.5 dtheta L / hand_spee
 length from the shoulder to the fingertip. `rest_hand` raises the right arm at the side, moves
 the hand 10 cm above `hand_point` and lays it there, back up (the postures from
 `hand_placement`'s inverse kinematics, which uses Drake; the rest is plain numpy).
+
+A worker of another stature (`HumanConfig.stature`) has the arm length L, the crouch's and the
+seat's pelvis heights and the gait's stride in proportion (`mannequin_scaling`); the angles are
+the same.
 """
 
 from __future__ import annotations
@@ -23,12 +27,13 @@ from hrsf_drake.hand_placement import rest_hand_posture
 from hrsf_drake.human_motion import (
     COEXISTENCE, COLLABORATION, HumanScript, ScriptBuilder, bend_posture, jittered,
     make_human_script, reach_posture, uniform_in, with_seat, work_posture)
-from hrsf_drake.mannequin import SITTING
+from hrsf_drake.mannequin import sitting_posture
+from hrsf_drake.mannequin_scaling import REFERENCE_STATURE, scaled_posture, stature_scale
 
 # Where a worker at its target faces (m, world): the middle of the table the robot stands on.
 FACE = (0.35, 0.0)
-# Shoulder to fingertip (m) of the mannequin: Z_SHOULDER - Z_FINGERTIP in
-# models/mannequin/make_mannequin.py (1.43 - 0.68).
+# Shoulder to fingertip (m) of the 1.75 m mannequin: Z_SHOULDER - Z_FINGERTIP in
+# models/mannequin/make_mannequin.py (1.43 - 0.68); another worker's is `arm_length`.
 ARM_LENGTH = 0.75
 # The thrust: the right arm, straight, from hanging to this flexion (rad; the hand then points a
 # little below the shoulder, at the height of the tool over the block), the torso leaning in.
@@ -39,7 +44,8 @@ THRUST_LEAN = 0.15
 # sweeping through the side of the block.
 HAND_RAISE = {"shoulder_right_abduction": 1.4, "elbow_right": 1.5}
 HAND_LIFT = 0.10
-# Crouching at the block: the pelvis 0.55 m down, thighs forward, knees deeply bent.
+# Crouching at the block: the pelvis 0.55 m down (at 1.75 m; `scaled_posture` for another
+# stature), thighs forward, knees deeply bent.
 CROUCH = {"pelvis_height": -0.55, "hip_left_flexion": 1.5, "hip_right_flexion": 1.5,
           "knee_left": 2.36, "knee_right": 2.36, "lumbar_pitch": 0.5, "neck_pitch": 0.3}
 
@@ -52,9 +58,15 @@ class _Builder(ScriptBuilder):
         super().turn_to(yaw, within=within)
 
 
-def thrust_time(hand_speed: float) -> float:
-    """The duration (s) of a thrust whose fingertip peaks at `hand_speed` (m/s)."""
-    return 1.5 * THRUST_FLEXION * ARM_LENGTH / hand_speed
+def arm_length(stature: float = REFERENCE_STATURE) -> float:
+    """Shoulder to fingertip (m) of a worker of `stature` (m): `ARM_LENGTH` in proportion."""
+    return ARM_LENGTH * stature_scale(stature)
+
+
+def thrust_time(hand_speed: float, stature: float = REFERENCE_STATURE) -> float:
+    """The duration (s) of a thrust whose fingertip peaks at `hand_speed` (m/s), for a worker of
+    `stature` (m)."""
+    return 1.5 * THRUST_FLEXION * arm_length(stature) / hand_speed
 
 
 def _face_yaw(x: float, y: float) -> float:
@@ -62,14 +74,15 @@ def _face_yaw(x: float, y: float) -> float:
 
 
 def _act(builder: ScriptBuilder, config: AdversaryConfig, rng: np.random.Generator,
-         end: float) -> None:
-    """Does `config.action` at the current spot for `action_time` (a thrust: repeatedly)."""
+         end: float, stature: float) -> None:
+    """Does `config.action` at the current spot for `action_time` (a thrust: repeatedly), as a
+    worker of `stature` (m)."""
     hold = uniform_in(rng, config.action_time)
     action = config.action
     if action == "thrust":
         lean = {"lumbar_pitch": THRUST_LEAN}
         builder.posture(0.5, lean)
-        duration = thrust_time(config.hand_speed)
+        duration = thrust_time(config.hand_speed, stature)
         stop = min(end, builder.t + hold)
         while builder.t + duration < stop:
             builder.posture(duration, {**lean, "shoulder_right_flexion": THRUST_FLEXION})
@@ -78,18 +91,20 @@ def _act(builder: ScriptBuilder, config: AdversaryConfig, rng: np.random.Generat
         builder.posture(0.5, {})
         return
     if action == "crouch":
-        builder.posture(1.0, {k: v for k, v in CROUCH.items() if k != "pelvis_height"},
-                        pelvis=CROUCH["pelvis_height"])
+        crouch = scaled_posture(CROUCH, stature)
+        builder.posture(1.0, {k: v for k, v in crouch.items() if k != "pelvis_height"},
+                        pelvis=crouch["pelvis_height"])
     elif action == "sit":
-        builder.posture(1.2, with_seat({}, True), pelvis=SITTING["pelvis_height"])
+        builder.posture(1.2, with_seat({}, True),
+                        pelvis=sitting_posture(stature)["pelvis_height"])
         builder.posture(float(rng.uniform(0.6, 1.0)), work_posture(rng, True))
     elif action == "rest_hand":
         # Up at the side, forward over the point, down onto it.
         x, y, z = config.hand_point
         base = builder.pose
         builder.posture(float(rng.uniform(0.6, 1.0)), HAND_RAISE)
-        builder.posture(0.6, rest_hand_posture(base, (x, y, z + HAND_LIFT)))
-        builder.posture(0.5, rest_hand_posture(base, (x, y, z)))
+        builder.posture(0.6, rest_hand_posture(base, (x, y, z + HAND_LIFT), stature))
+        builder.posture(0.5, rest_hand_posture(base, (x, y, z), stature))
     elif action in ("reach", "bend"):
         posture = reach_posture(rng, False) if action == "reach" else bend_posture(rng, False)
         builder.posture(float(rng.uniform(0.6, 1.0)), posture)
@@ -111,8 +126,10 @@ def _behind(config: AdversaryConfig, gap: float) -> AdversaryConfig:
 
 
 def adversary_script(config: AdversaryConfig, seed: int, *, duration: float,
-                     sample_period: float = 0.02, worker: int = 0) -> HumanScript:
-    """The script of open-loop worker `worker` (0, or 1 for the companion) of one episode."""
+                     sample_period: float = 0.02, worker: int = 0,
+                     stature: float = REFERENCE_STATURE) -> HumanScript:
+    """The script of open-loop worker `worker` (0, or 1 for the companion) of one episode, a
+    worker of `stature` (m)."""
     if config.closed_loop:
         raise ValueError(f"adversary kind {config.kind!r} is closed-loop: it has no script")
     if worker == 1:
@@ -125,12 +142,12 @@ def adversary_script(config: AdversaryConfig, seed: int, *, duration: float,
     rng = np.random.default_rng(seed)
     x0, y0 = jittered(rng, config.start, config.start_jitter)
     tx, ty = jittered(rng, config.target, config.target_jitter)
-    builder = _Builder(x0, y0, math.atan2(ty - y0, tx - x0))
+    builder = _Builder(x0, y0, math.atan2(ty - y0, tx - x0), stature=stature)
     builder.wait(uniform_in(rng, config.start_delay))
     builder.walk_to(tx, ty, config.speed)
     builder.turn_to(_face_yaw(tx, ty))
     arrival = builder.t
-    _act(builder, config, rng, duration)
+    _act(builder, config, rng, duration, stature)
     if config.kind == "leave_return":
         # Back the way it came by `retreat`, a short pause, and straight back to the target.
         length = math.hypot(tx - x0, ty - y0) or 1.0
@@ -140,7 +157,7 @@ def adversary_script(config: AdversaryConfig, seed: int, *, duration: float,
         builder.wait(uniform_in(rng, config.hold_time))
         builder.walk_to(tx, ty, config.speed)
         builder.turn_to(_face_yaw(tx, ty))
-        _act(builder, config, rng, duration)
+        _act(builder, config, rng, duration, stature)
     builder.wait(max(0.0, duration - builder.t))
     times = np.arange(0.0, builder.t + 1e-9, sample_period)
     phases = np.where(times < arrival, COEXISTENCE, COLLABORATION)
@@ -158,4 +175,5 @@ def worker_scripts(human, seed: int, *, duration: float) -> list[HumanScript | N
     if adversary.closed_loop:
         return [None]
     return [adversary_script(adversary, seed, duration=duration, sample_period=human.sample_period,
-                             worker=i) for i in range(adversary.worker_count)]
+                             worker=i, stature=human.stature)
+            for i in range(adversary.worker_count)]

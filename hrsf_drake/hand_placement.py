@@ -6,7 +6,8 @@ down: the clamp of ISO/TS 15066's quasi-static contact, a hand pinned between th
 workpiece. With the worker's base (x, y, yaw) where it stands, `rest_hand_posture` finds the
 torso and right-arm joints (`FREE_JOINTS`, within the URDF's limits; every other joint at 0) that
 put the hand's centre at the point with the back of the hand facing up (the hand's thin axis
-vertical within `ORIENTATION_TOLERANCE`), closest to a natural lean and reach (`NOMINAL`).
+vertical within `ORIENTATION_TOLERANCE`), closest to a natural lean and reach (`NOMINAL`). A
+worker of another stature is solved on its own scaled mannequin (`mannequin_scaling`).
 
 Drake model code (MultibodyPlant, InverseKinematics); no Diagram.
 """
@@ -21,9 +22,11 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.solvers import Solve
 
 from hrsf_drake import mannequin
+from hrsf_drake.mannequin_scaling import REFERENCE_STATURE, stature_scale
 
 HAND = "hand_right"
-# The hand's centre in its body frame (m): the middle of its ellipsoid (models/mannequin), and
+# The hand's centre in its body frame (m; at 1.75 m, in proportion for another stature): the
+# middle of its ellipsoid (models/mannequin), and
 # the back of a right hand hanging beside the thigh, palm in: -y of the hand's frame.
 HAND_CENTRE = np.array([0.0, 0.0, -0.095])
 HAND_BACK = np.array([0.0, -1.0, 0.0])
@@ -44,20 +47,20 @@ class HandPlacementError(ValueError):
 
 
 @functools.cache
-def _plant() -> tuple[MultibodyPlant, object]:
+def _plant(stature: float) -> tuple[MultibodyPlant, object]:
     plant = MultibodyPlant(0.0)
-    instance = mannequin.add_mannequin(plant)
+    instance = mannequin.add_mannequin(plant, stature=stature)
     plant.Finalize()
     return plant, instance
 
 
 @functools.cache
-def rest_hand_posture(base: tuple[float, float, float],
-                      point: tuple[float, float, float]) -> dict[str, float]:
+def rest_hand_posture(base: tuple[float, float, float], point: tuple[float, float, float],
+                      stature: float = REFERENCE_STATURE) -> dict[str, float]:
     """The joints of `FREE_JOINTS` (name -> rad) that rest the right hand's centre on `point`
-    (world, m), back up, with the worker's base at `base` (x, y, yaw); HandPlacementError if the
-    point is out of the arm's reach from there."""
-    plant, instance = _plant()
+    (world, m), back up, with the base of a worker of `stature` (m) at `base` (x, y, yaw);
+    HandPlacementError if the point is out of the arm's reach from there."""
+    plant, instance = _plant(stature)
     ik = InverseKinematics(plant)
     q = ik.q()
     fixed = {"base_x": base[0], "base_y": base[1], "base_yaw": base[2]}
@@ -74,7 +77,7 @@ def rest_hand_posture(base: tuple[float, float, float],
             nominal[start] = value
     hand = plant.GetBodyByName(HAND, instance).body_frame()
     p = np.asarray(point, dtype=float)
-    ik.AddPositionConstraint(hand, HAND_CENTRE, plant.world_frame(),
+    ik.AddPositionConstraint(hand, HAND_CENTRE * stature_scale(stature), plant.world_frame(),
                              p - POSITION_TOLERANCE, p + POSITION_TOLERANCE)
     ik.AddAngleBetweenVectorsConstraint(hand, HAND_BACK, plant.world_frame(),
                                         np.array([0.0, 0.0, 1.0]), 0.0, ORIENTATION_TOLERANCE)

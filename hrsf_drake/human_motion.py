@@ -14,6 +14,10 @@ mannequin's joint positions sampled on a fixed grid, in the order of `mannequin.
 (`systems.human_motion.mannequin_position_order` maps it onto a plant's position vector), and
 interpolated linearly between the samples: plain arrays, a few MB for a whole run.
 
+A worker of another stature (`HumanConfig.stature`) has the same joint angles; the lengths that
+go with the body scale with it (`mannequin_scaling`): the stride of its gait and the pelvis height
+of sitting.
+
 Plain numpy: no Drake.
 """
 
@@ -25,7 +29,8 @@ import math
 
 import numpy as np
 
-from hrsf_drake.mannequin import SITTING, joint_names
+from hrsf_drake.mannequin import SITTING, joint_names, sitting_posture
+from hrsf_drake.mannequin_scaling import REFERENCE_STATURE, stature_scale
 from hrsf_drake.scenario import HumanConfig
 
 PHASES = ("coexistence", "collaboration", "cooperation")
@@ -34,7 +39,8 @@ COEXISTENCE, COLLABORATION, COOPERATION = range(3)
 JOINTS = joint_names()
 _INDEX = {name: i for i, name in enumerate(JOINTS)}
 
-# Gait: stride length (m) of a full cycle (two steps) and joint swing amplitudes (rad).
+# Gait: stride length (m) of a full cycle (two steps) of the 1.75 m worker (0.8 stature; another
+# worker's is in proportion, `stride`) and joint swing amplitudes (rad).
 STRIDE = 1.4
 HIP_SWING = 0.33
 KNEE_SWING = 0.6
@@ -42,6 +48,11 @@ ARM_SWING = 0.3
 TURN_RATE = 2.5  # rad/s when turning in place
 # The longest script (s): the worker keeps working at the cooperation spot until then.
 DEFAULT_DURATION = 240.0
+
+
+def stride(stature: float = REFERENCE_STATURE) -> float:
+    """The gait's stride (m) of a worker of `stature` (m): `STRIDE` in proportion."""
+    return STRIDE * stature_scale(stature)
 
 
 def _smooth(u: np.ndarray) -> np.ndarray:
@@ -111,10 +122,12 @@ class HumanScript:
 
 
 class ScriptBuilder:
-    """Accumulates base motion and posture keyframes along a time line."""
+    """Accumulates base motion and posture keyframes along a time line, for a worker of
+    `stature` (m; the gait's stride)."""
 
-    def __init__(self, x: float, y: float, yaw: float):
+    def __init__(self, x: float, y: float, yaw: float, *, stature: float = REFERENCE_STATURE):
         self.t = 0.0
+        self.stride = stride(stature)
         # Base waypoints (t, x, y, yaw) joined by straight lines; walking segments add a gait.
         self.base: list[tuple[float, float, float, float]] = [(0.0, x, y, yaw)]
         self.walks: list[tuple[float, float, float]] = []  # (t0, t1, speed)
@@ -182,15 +195,15 @@ class ScriptBuilder:
             inside = (times >= t0) & (times <= t1)
             tau = times[inside] - t0
             # The gait fades in and out over a quarter cycle at each end.
-            fade = np.minimum(1.0, np.minimum(tau, t1 - times[inside]) * 4.0 * speed / STRIDE)
-            phi = 2.0 * math.pi * speed / STRIDE * tau
+            fade = np.minimum(1.0, np.minimum(tau, t1 - times[inside]) * 4.0 * speed / self.stride)
+            phi = 2.0 * math.pi * speed / self.stride * tau
             for name, offset in gait_offsets(phi, fade).items():
                 q[inside, _INDEX[name]] += offset
         return q
 
 
 def gait_offsets(phi, fade) -> dict[str, np.ndarray]:
-    """The gait's joint offsets at gait phase `phi` (rad; 2 pi per stride of `STRIDE` m) with
+    """The gait's joint offsets at gait phase `phi` (rad; 2 pi per stride, `stride`) with
     amplitude `fade` in [0, 1] (0 standing, 1 walking), added to the posture of the joints named."""
     swing = np.sin(phi) * fade
     offsets = {}
@@ -286,7 +299,7 @@ def make_human_script(config: HumanConfig, seed: int, *,
     coop_x, coop_y = jittered(rng, config.cooperation_spot, config.cooperation_jitter)
     speed = uniform_in(rng, config.walking_speed)
     sitting = bool(rng.random() < config.sitting_probability)
-    builder = ScriptBuilder(x0, y0, math.atan2(work_y - y0, work_x - x0))
+    builder = ScriptBuilder(x0, y0, math.atan2(work_y - y0, work_x - x0), stature=config.stature)
 
     # 1. coexistence: wait, walk to the engine block, face the robot (which stands at -x).
     builder.wait(uniform_in(rng, config.start_delay))
@@ -297,7 +310,8 @@ def make_human_script(config: HumanConfig, seed: int, *,
     # 2. collaboration: sit down if sitting, then reach, bend and work until the time is up.
     end = collaboration_start + uniform_in(rng, config.collaboration_time)
     if sitting:
-        builder.posture(1.2, with_seat({}, True), pelvis=SITTING["pelvis_height"])
+        builder.posture(1.2, with_seat({}, True),
+                        pelvis=sitting_posture(config.stature)["pelvis_height"])
     actions = (reach_posture, bend_posture, work_posture)
     while builder.t < end - 1.0:
         action = actions[int(rng.integers(len(actions)))]

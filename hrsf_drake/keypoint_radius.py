@@ -8,7 +8,9 @@ region's surface point closest to the robot can lie up to
 
 nearer than the keypoint that is reported (the closest keypoint to the hull is at most as far as
 the keypoint nearest to the surface's closest point, which is at most r further than that point).
-r is taken over the mannequin's named poses (standing, sitting), for Z_d's body-radius term.
+r is taken over the mannequin's named poses (standing, sitting), for Z_d's body-radius term, on
+the model of the worker's stature (`MannequinModel.stature`): r grows with the body (x s), so the
+study of a worker uses that worker's r, never a smaller one.
 
 Drake model code (MultibodyPlant kinematics of the mannequin model); no Diagram.
 """
@@ -37,7 +39,7 @@ def keypoint_radii(mannequin: MannequinModel, spacing: float = 0.01) -> dict[Bod
                           inspector.GetPoseInFrame(geometry_id).multiply(local.T).T, region))
     context = plant.CreateDefaultContext()
     radii = {}
-    for q in (standing_pose(plant, instance), sitting_pose(plant, instance)):
+    for q in (standing_pose(plant, instance), sitting_pose(plant, instance, mannequin.stature)):
         plant.SetPositions(context, instance, q)
         for region in BodyRegion:
             names = keypoints_of(region)

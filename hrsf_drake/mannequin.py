@@ -4,6 +4,8 @@ The model is `models/mannequin/mannequin.urdf` (`model_paths.MANNEQUIN_URL`), wr
 `models/mannequin/make_mannequin.py`: a 50th-percentile adult (stature 1.75 m, 75 kg) made of one
 primitive per body part, each part's visual and collision geometry named by its part name in
 `body_regions.MANNEQUIN_PARTS`. Keypoint frames are named `body_regions.keypoint_frame_name(kp)`.
+A worker of another stature (`human.stature`, 1.50-1.95 m) is that model scaled uniformly
+(`mannequin_scaling`); the joint conventions below hold for every stature, with the lengths scaled.
 
 Conventions. The base frame B (body "base") is on the floor under the pelvis. At base_yaw = 0 the
 mannequin faces +Bx, its left is +By and up is +Bz. The all-zero configuration is standing upright,
@@ -43,6 +45,8 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from hrsf_drake import model_paths
 from hrsf_drake.cell_model import standalone_plant
 from hrsf_drake.body_regions import BodyRegion, region_of_geometry
+from hrsf_drake.mannequin_scaling import (
+    REFERENCE_STATURE, check_stature, scaled_mannequin_urdf, scaled_posture)
 from hrsf_drake.scene_geometry import body_geometries, instance_geometries
 from hrsf_drake.surface_points import surface_points
 
@@ -66,7 +70,8 @@ _JOINT_NAMES = (
 # Named poses, as joint positions (joints not named are 0).
 STANDING: Mapping[str, float] = {}
 # Sitting on a chair with a seat 0.43 m high: thighs horizontal, shanks vertical, soles on the
-# floor, forearms forward and horizontal (as at a workbench).
+# floor, forearms forward and horizontal (as at a workbench). For the reference stature; another
+# worker's is `sitting_posture(stature)` (the pelvis lowered in proportion).
 SITTING: Mapping[str, float] = {
     "pelvis_height": -0.42,
     "hip_left_flexion": math.pi / 2,
@@ -81,15 +86,23 @@ SITTING: Mapping[str, float] = {
 _LIMIT_TOLERANCE = 1e-9
 
 
+def sitting_posture(stature: float = REFERENCE_STATURE) -> dict[str, float]:
+    """`SITTING` for a worker of `stature` (m): the same angles, `pelvis_height` scaled, so that
+    the soles stay on the floor (a seat at 0.43 m x stature / 1.75)."""
+    return scaled_posture(SITTING, stature)
+
+
 def joint_names() -> tuple[str, ...]:
     """The names of the mannequin's joints (all single-DOF), in model order."""
     return _JOINT_NAMES
 
 
-def add_mannequin(plant, scene_graph=None, *, model_name: str = MODEL_NAME) -> ModelInstanceIndex:
+def add_mannequin(plant, scene_graph=None, *, model_name: str = MODEL_NAME,
+                  stature: float = REFERENCE_STATURE) -> ModelInstanceIndex:
     """Adds the mannequin to `plant` as a model instance named `model_name` and returns it.
 
-    The model is parsed from `model_paths.MANNEQUIN_URL`. When `plant` is registered with a
+    The model is parsed from `model_paths.MANNEQUIN_URL`, scaled to `stature` (m, in [1.50, 1.95];
+    `mannequin_scaling`) unless that is the reference 1.75 m. When `plant` is registered with a
     SceneGraph (given as `scene_graph`, or the one the plant is already registered with), the
     perception properties of every mannequin geometry are replaced by a copy whose render label
     `("label", "id")` is the label of the geometry's body region (`BodyRegion.label`), so that a
@@ -106,8 +119,10 @@ def add_mannequin(plant, scene_graph=None, *, model_name: str = MODEL_NAME) -> M
 
     Raises:
         RuntimeError: if `plant` is finalized or already has a model instance `model_name`.
-        ValueError: if a mannequin geometry's name is not a part of `MANNEQUIN_PARTS`.
+        ValueError: if a mannequin geometry's name is not a part of `MANNEQUIN_PARTS`, or for a
+            stature outside [1.50, 1.95] m.
     """
+    check_stature(stature)
     if plant.is_finalized():
         raise RuntimeError("add_mannequin() must be called before plant.Finalize()")
     if plant.HasModelInstanceNamed(model_name):
@@ -117,7 +132,10 @@ def add_mannequin(plant, scene_graph=None, *, model_name: str = MODEL_NAME) -> M
     # The URDF's robot is named MODEL_NAME; auto-renaming lets a second mannequin be parsed
     # before it is renamed to `model_name`.
     parser.SetAutoRenaming(True)
-    (instance,) = parser.AddModels(url=model_paths.MANNEQUIN_URL)
+    if stature == REFERENCE_STATURE:
+        (instance,) = parser.AddModels(url=model_paths.MANNEQUIN_URL)
+    else:
+        (instance,) = parser.AddModelsFromString(scaled_mannequin_urdf(stature), "urdf")
     if plant.GetModelInstanceName(instance) != model_name:
         plant.RenameModelInstance(instance, model_name)
     sg = parser.scene_graph()
@@ -158,6 +176,7 @@ class MannequinModel:
     instance: ModelInstanceIndex
     # Every worker's instance (the first is `instance`), for scenes with several workers.
     instances: tuple[ModelInstanceIndex, ...] = ()
+    stature: float = REFERENCE_STATURE  # m, of every worker in the plant
 
     def __post_init__(self):
         if not self.instances:
@@ -169,13 +188,15 @@ def worker_model_name(worker: int) -> str:
     return MODEL_NAME if worker == 0 else f"{MODEL_NAME}_{worker + 1}"
 
 
-def make_mannequin_model(workers: int = 1) -> MannequinModel:
-    """A standalone plant with `workers` mannequins (instances `worker_model_name(i)`)."""
+def make_mannequin_model(workers: int = 1, stature: float = REFERENCE_STATURE) -> MannequinModel:
+    """A standalone plant with `workers` mannequins of `stature` (m) (instances
+    `worker_model_name(i)`)."""
     plant, scene_graph = standalone_plant()
-    instances = tuple(add_mannequin(plant, scene_graph, model_name=worker_model_name(i))
+    instances = tuple(add_mannequin(plant, scene_graph, model_name=worker_model_name(i),
+                                    stature=stature)
                       for i in range(workers))
     plant.Finalize()
-    return MannequinModel(plant, scene_graph, instances[0], instances)
+    return MannequinModel(plant, scene_graph, instances[0], instances, stature)
 
 
 def region_geometries(plant, scene_graph_inspector, model_instance: ModelInstanceIndex,
@@ -232,10 +253,12 @@ def standing_pose(plant, model_instance: ModelInstanceIndex) -> np.ndarray:
     return pose_vector(plant, model_instance, **STANDING)
 
 
-def sitting_pose(plant, model_instance: ModelInstanceIndex) -> np.ndarray:
-    """q of `model_instance` sitting (see `SITTING`): the hip joint centres 0.50 m above the
-    floor, thighs horizontal, shanks vertical, soles on the floor, forearms forward."""
-    return pose_vector(plant, model_instance, **SITTING)
+def sitting_pose(plant, model_instance: ModelInstanceIndex,
+                 stature: float = REFERENCE_STATURE) -> np.ndarray:
+    """q of `model_instance` (a mannequin of `stature`) sitting (see `sitting_posture`): the hip
+    joint centres 0.50 m x stature / 1.75 above the floor, thighs horizontal, shanks vertical,
+    soles on the floor, forearms forward."""
+    return pose_vector(plant, model_instance, **sitting_posture(stature))
 
 
 def body_surface_points(plant, scene_graph_inspector, model_instance: ModelInstanceIndex,

@@ -26,6 +26,8 @@ Choices, all arguments:
   then get skin's friction (`body_compliance.HAND_SUPPORT_FRICTION`, against the robot too): a
   frictionless hand squeezes out sideways from under the tool instead of being pinned.
 - The plant uses SAP (implicit PD actuators need it); call before `Finalize()`.
+- `stature` scales the mannequin (`mannequin_scaling`: lengths x s, masses x s^3); the effort
+  limits, hence the gains, stay the URDF's (the worker's strength is `effort_scale`).
 
 This module may use Drake but builds no Diagrams.
 """
@@ -48,6 +50,7 @@ from pydrake.multibody.plant import (
 from pydrake.multibody.tree import ModelInstanceIndex, PdControllerGains
 
 from hrsf_drake import body_compliance, iso15066, mannequin, model_paths
+from hrsf_drake.mannequin_scaling import REFERENCE_STATURE
 from hrsf_drake.contact_experiment import exclude_collisions, instance_bodies
 from hrsf_drake.body_regions import BodyRegion
 
@@ -111,8 +114,8 @@ def add_physical_mannequin(plant: MultibodyPlant, scene_graph, *,
                            effort_scale: float = 1.0,
                            hand_supports: Sequence[str] = (),
                            contact_area_cm2: float = iso15066.REFERENCE_CONTACT_AREA,
-                           resolution_hint: float = body_compliance.COMPLIANT_RESOLUTION_HINT
-                           ) -> PhysicalMannequin:
+                           resolution_hint: float = body_compliance.COMPLIANT_RESOLUTION_HINT,
+                           stature: float = REFERENCE_STATURE) -> PhysicalMannequin:
     """Adds the compliant, PD-actuated mannequin to the robot's discrete `plant` (not finalized).
 
     Args:
@@ -128,6 +131,7 @@ def add_physical_mannequin(plant: MultibodyPlant, scene_graph, *,
             to a contact instead of pushing through it with full strength).
         contact_area_cm2: the indenter area for which each region's k holds.
         resolution_hint: the tessellation of the compliant meshes (m); coarser builds faster.
+        stature: the worker's body height (m, in [1.50, 1.95]).
     """
     if plant.is_finalized():
         raise RuntimeError("add_physical_mannequin() must be called before plant.Finalize()")
@@ -140,7 +144,7 @@ def add_physical_mannequin(plant: MultibodyPlant, scene_graph, *,
     plant.set_discrete_contact_approximation(DiscreteContactApproximation.kSap)
     if plant.get_contact_model() is ContactModel.kPoint:
         plant.set_contact_model(ContactModel.kHydroelasticWithFallback)
-    instance = mannequin.add_mannequin(plant, scene_graph, model_name=model_name)
+    instance = mannequin.add_mannequin(plant, scene_graph, model_name=model_name, stature=stature)
     compliance = body_compliance.set_region_compliance(
         plant, scene_graph, instance, contact_area_cm2=contact_area_cm2,
         resolution_hint=resolution_hint)

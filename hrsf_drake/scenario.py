@@ -16,6 +16,7 @@ from hrsf_drake.adversary import AdversaryConfig
 from hrsf_drake.cell_config import CellConfig
 from hrsf_drake.collision_stop import CollisionReactionConfig
 from hrsf_drake.judge import MAX_PERIOD as JUDGE_MAX_PERIOD
+from hrsf_drake.mannequin_scaling import MAX_STATURE, MIN_STATURE, REFERENCE_STATURE
 from hrsf_drake.robots import ROBOTS, RobotSpec, robot_spec
 from hrsf_drake.sensor_config import PerceptionConfig, ScannerConfig  # noqa: F401 (schema)
 from hrsf_drake.worker_reaction import DEFAULT_REACTION_DELAY, DEFAULT_WITHDRAW_TIME
@@ -105,6 +106,10 @@ class HumanConfig:
     """
 
     enabled: bool = True
+    # The worker's body height (m, in [1.50, 1.95]): the 1.75 m mannequin scaled uniformly
+    # (lengths x s, masses x s^3, s = stature / 1.75; hrsf_drake/mannequin_scaling.py), for every
+    # worker of the run, kinematic or physical, seen by the sensors and the judge alike.
+    stature: float = REFERENCE_STATURE
     # False: a kinematic worker (seen, never touched). True: the compliant, PD-driven mannequin in
     # the robot's plant (hrsf_drake/physical_mannequin.py), so that contacts are simulated and their
     # forces and pressures measured (slower).
@@ -143,6 +148,8 @@ class HumanConfig:
     adversary: typing.Optional[AdversaryConfig] = None
 
     def validate(self):
+        require(math.isfinite(self.stature) and MIN_STATURE <= self.stature <= MAX_STATURE,
+                "stature", f"must be in [{MIN_STATURE}, {MAX_STATURE}] m, got {self.stature}")
         require(not (self.physical and self.adversary is not None and (
             self.adversary.closed_loop or self.adversary.worker_count > 1)), "adversary",
             "a physical worker takes one open-loop adversary only")

@@ -12,12 +12,13 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from hrsf_drake import hull as hull_math
 from hrsf_drake import iso13855
 from hrsf_drake.adversary import AdversaryConfig
-from hrsf_drake.adversary_scripts import ARM_LENGTH
+from hrsf_drake.adversary_scripts import arm_length
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.cell_model import TCP_FRAME, RobotModel
 from hrsf_drake.human_motion import (
-    JOINTS, STRIDE, TURN_RATE, gait_offsets, jittered, uniform_in, wrap_angle)
+    JOINTS, TURN_RATE, gait_offsets, jittered, stride, uniform_in, wrap_angle)
 from hrsf_drake.mannequin import MannequinModel, body_surface_points
+from hrsf_drake.mannequin_scaling import stature_scale
 from hrsf_drake.path_speed import RobotKinematics
 from hrsf_drake.robot_geometry import RobotSpheres
 from hrsf_drake.systems.human_motion import mannequin_position_order
@@ -124,11 +125,15 @@ class ClosedLoopWorker(LeafSystem):
         self._p_shoulder = mannequin.plant.GetJointByName(
             "shoulder_right_flexion", mannequin.instance).frame_on_child().CalcPoseInWorld(
             standing).translation()
-        # A lunge also limits its fingertips (make_mannequin.py: 0.19 m below the wrist), which
-        # the surface points miss, swinging past them (the other kinds as they always were).
+        # The body's lengths of the mannequin's stature (the model is scaled; so are these).
+        self._arm_length = arm_length(mannequin.stature)
+        self._stride = stride(mannequin.stature)
+        # A lunge also limits its fingertips (make_mannequin.py: 0.19 m below the wrist at 1.75 m),
+        # which the surface points miss, swinging past them (the other kinds as they always were).
         self._tips = [] if config.kind != "lunge" else [
             (mannequin.plant.GetBodyByName(f"hand_{side}", mannequin.instance).index(),
-             np.array([[0.0, 0.0, -0.19]])) for side in ("left", "right")]
+             np.array([[0.0, 0.0, -0.19 * stature_scale(mannequin.stature)]]))
+            for side in ("left", "right")]
         self._robot_plant = robot.plant
         self._kinematics = RobotKinematics(robot.plant, spheres)
         self._spheres = spheres
@@ -176,7 +181,7 @@ class ClosedLoopWorker(LeafSystem):
         q = np.zeros(len(JOINTS))
         q[_INDEX["base_x"]], q[_INDEX["base_y"]], q[_INDEX["base_yaw"]] = x_state[:3]
         fade = min(1.0, abs(x_state[_V]) / FULL_GAIT_SPEED)
-        phi = 2.0 * math.pi * x_state[_WALKED] / STRIDE
+        phi = 2.0 * math.pi * x_state[_WALKED] / self._stride
         for name, offset in gait_offsets(phi, fade).items():
             q[_INDEX[name]] += float(offset)
         for side in ("left", "right"):
@@ -317,7 +322,7 @@ class ClosedLoopWorker(LeafSystem):
         if aiming:
             heading, flexion, reach = self._aim(x, p_WT)
         if x[_MODE] in (ATTACK, LUNGE):
-            error = reach - (ARM_LENGTH - OVERREACH)
+            error = reach - (self._arm_length - OVERREACH)
         wanted = math.copysign(min(config.speed, GAIN * abs(error),
                                    math.sqrt(2.0 * ACCELERATION * abs(error))), error)
         if x[_MODE] == LUNGE and error > 0:
@@ -333,7 +338,7 @@ class ClosedLoopWorker(LeafSystem):
         x[_V], x[_WALKED] = math.copysign(moved / dt, step), x[_WALKED] + moved
         if aiming:
             target = float(np.clip(flexion, 0.0, 2.6))
-            rate = max(0.0, config.hand_speed - abs(v)) / ARM_LENGTH
+            rate = max(0.0, config.hand_speed - abs(v)) / self._arm_length
             x[_ARM] += float(np.clip(target - x[_ARM], -rate * dt, rate * dt))
         discrete_state.get_mutable_vector().SetFromVector(self._limit_hands(x_old, x, hull))
 
