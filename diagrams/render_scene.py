@@ -31,7 +31,7 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
 from hrsf_drake import mannequin
-from hrsf_drake.mannequin_scaling import REFERENCE_STATURE
+from hrsf_drake.mannequin_scaling import REFERENCE_STATURE, scaled_posture
 from hrsf_drake.camera_config import CameraConfig, CameraIntrinsics
 from hrsf_drake.cell_model import add_robot_and_cell
 from hrsf_drake.perception import ground_truth
@@ -86,6 +86,7 @@ class RenderScene:
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
         cell = add_robot_and_cell(plant)
         self.worker = mannequin.add_mannequin(plant, scene_graph, stature=stature)
+        self.stature = stature
         self.robot_instance = cell.robot
         self.known_labels = ground_truth.model_labels(plant, (cell.robot, cell.cell))
         for i, c in enumerate(environment.clutter if environment else ()):
@@ -134,11 +135,13 @@ class RenderScene:
                                     RoleAssign.kNew)
 
     def pose(self, sample: SceneSample) -> None:
-        """Sets the robot's and the worker's positions and the colours of `sample`."""
+        """Sets the robot's and the worker's positions and the colours of `sample` (its lengths,
+        the sitting pelvis height, scaled to the scene's stature)."""
         plant, ctx = self.plant, self.plant_context
         plant.SetPositions(ctx, self.robot_instance, np.asarray(sample.q_robot, float))
         worker = sample.worker
         joints = worker.joints if worker is not None else AWAY
+        joints = scaled_posture(joints, self.stature)
         plant.SetPositions(ctx, self.worker, mannequin.pose_vector(plant, self.worker, **joints))
         colors = worker.colors if worker is not None else None
         for part, geometry_ids in self._part_geometries.items():

@@ -22,6 +22,19 @@ not scale with stature, which this model does not have. Effort limits are the re
 the physical worker's strength (`human.physical_effort_scale`) is set in the scenario, not by body
 size.
 
+What the safety logic takes from the body, and why it stays conservative:
+- Z_d's body radius around keypoints (`keypoint_radius`, `diagrams/ssm_terms.py`) is computed on
+  the model of the run's stature, so it is the worker's own r (x s): a 1.95 m worker gets its larger
+  r, never the 1.75 m one's (that would be too small for it); a 1.50 m worker its smaller one. (A
+  cell configured once for a population would take r at `MAX_STATURE`; no scenario field does
+  that yet.)
+- C (ISO 13855, `ssm_bounds.detection_capability`) depends on the camera's detection capability d
+  alone, with the standard's thresholds (14 mm, 40 mm) for any adult's fingers and hands: it
+  assumes no body size, so it does not scale.
+- Everything measured on the worker (the oracle's keypoints and surface points, the scanner's
+  shapes, the judge's distances, the cameras' images, the physical worker's contacts) reads the
+  scaled model's frames and geometries, so it follows the stature with nothing to configure.
+
 `scaled_posture` scales the lengths of a posture (the `pelvis_height` of sitting or crouching), so
 that a smaller worker sits lower with the same joint angles. At s = 1 everything is the reference
 exactly (a product with 1.0 is exact, and the committed URDF is loaded as it is).

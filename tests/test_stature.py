@@ -13,14 +13,17 @@ from pydrake.multibody.plant import MultibodyPlant
 
 from hrsf_drake import mannequin, model_paths
 from hrsf_drake.adversary_scripts import arm_length, thrust_time
+from hrsf_drake.camera_config import CameraConfig
 from hrsf_drake.cell_model import standalone_plant
 from hrsf_drake.config_loading import ConfigError
 from hrsf_drake.diagrams.approaches import parse_method
 from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
+from hrsf_drake.diagrams.render_scene import RenderScene
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
 from hrsf_drake.hand_placement import HAND, HAND_CENTRE, rest_hand_posture
 from hrsf_drake.human_motion import STRIDE, make_human_script, stride
 from hrsf_drake.keypoint_radius import keypoint_radii
+from hrsf_drake.perception import ground_truth
 from hrsf_drake.mannequin_scaling import (
     BODY_PRISMATIC_JOINTS, REFERENCE_STATURE, scale_urdf, scaled_mannequin_urdf, stature_scale)
 from hrsf_drake.scenario import HumanConfig, load_scenario
@@ -319,3 +322,17 @@ def test_a_mannequin_of_another_stature_is_not_the_default():
     z = [plant.GetFrameByName("kp_head", i).CalcPoseInWorld(plant.CreateDefaultContext())
          .translation()[2] for i in (a, b)]
     assert z[0] == pytest.approx(z[1] * 1.5 / 1.75)
+
+
+def test_the_render_scene_renders_the_scaled_worker():
+    heads, pixels = {}, {}
+    for stature in (1.50, 1.75):
+        scene = RenderScene(CameraConfig(), stature=stature)
+        q = mannequin.pose_vector(scene.plant, scene.worker, base_x=2.0, base_yaw=np.pi)
+        scene.plant.SetPositions(scene.plant_context, scene.worker, q)
+        p_W = ground_truth.keypoints_in_world(scene.plant, scene.plant_context, scene.worker)
+        heads[stature] = p_W[0, 2]
+        _, _, label = scene.render_images()
+        pixels[stature] = int((ground_truth.region_index_image(label) > 0).sum())
+    assert heads[1.50] == pytest.approx(heads[1.75] * 1.50 / 1.75)
+    assert 0 < pixels[1.50] < pixels[1.75]  # the camera sees the smaller body
