@@ -1,4 +1,4 @@
-"""The worker's body height (`human.stature`): the mannequin scaled uniformly, everywhere it exists."""
+"""The worker's body height (`human.stature`): the mannequin scaled uniformly, wherever it is."""
 
 from __future__ import annotations
 
