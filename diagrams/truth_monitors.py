@@ -121,7 +121,8 @@ class TruthReplay:
         plant.Finalize()
         human_plant = MultibodyPlant(0.0)
         human_plant.RegisterAsSourceForSceneGraph(scene_graph)
-        humans = [add_mannequin(human_plant, scene_graph, model_name=worker_model_name(i))
+        humans = [add_mannequin(human_plant, scene_graph, model_name=worker_model_name(i),
+                                stature=setup.mannequin.stature)  # the loop's worker's body
                   for i in range(worker_count)]
         human_plant.Finalize()
         n = plant.num_positions(model.robot)

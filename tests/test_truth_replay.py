@@ -15,11 +15,11 @@ from hrsf_drake.systems.log_playback import LogPlayback
 SCENARIOS = ROOT / "sims" / "scenarios.yaml"
 
 
-@pytest.mark.parametrize("name, worker", [("oracle_pose_estimation", "quick"),
-                                          ("laser_scanner", "two_workers_in_line")])
-def test_replayed_truth_equals_the_truth_in_the_loop(name, worker):
-    # The quick scenario's scripted worker, and two closed-loop workers (two mannequins).
-    text = "{simulation: {max_time: 4.0}}"
+@pytest.mark.parametrize("name, worker, stature", [("oracle_pose_estimation", "quick", 1.55),
+                                                  ("laser_scanner", "two_workers_in_line", 1.75)])
+def test_replayed_truth_equals_the_truth_in_the_loop(name, worker, stature):
+    # The quick scenario's scripted worker (short), and two closed-loop workers (two mannequins).
+    text = f"{{simulation: {{max_time: 4.0}}, human: {{stature: {stature}}}}}"
     scenario = load_scenario(filename=SCENARIOS, scenario_name="quick", scenario_text=text)
     if worker != "quick":
         scenario = with_worker(scenario, load_worker(worker))
