@@ -5,8 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import BasicVector, LeafSystem
 
 from hrsf_drake import timing
 from hrsf_drake.path_speed import MIN_PATH_SPEED, PathSpeedTable
@@ -75,18 +74,15 @@ class TrajectoryTimeScaler(LeafSystem):
         self._cap_port = self.DeclareVectorInputPort("speed_cap", 1)
         x0 = np.zeros(6)
         self._state = self.DeclareDiscreteState(x0)
+        # The controller's reference, computed by the update from the new state and output from
+        # the state itself (no Python on the 1 ms path between updates).
+        desired, acceleration = self._reference(x0)
+        self._desired = self.DeclareDiscreteState(desired)
+        self._acceleration = self.DeclareDiscreteState(acceleration)
         self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
-        # q(s), q'(s), q''(s) and the state, evaluated once per state.
-        self._point = self.DeclareCacheEntry(
-            "path_point",
-            ValueProducer(allocate=lambda: AbstractValue.Make((x0, (np.zeros(self._n),) * 3)),
-                          calc=self._calc_point),
-            {self.xd_ticket()})
-        state_ticket = {self._point.ticket()}
-        self.DeclareVectorOutputPort("desired_state", 2 * self._n, self._calc_desired_state,
-                                     prerequisites_of_calc=state_ticket)
-        self.DeclareVectorOutputPort("desired_acceleration", self._n, self._calc_acceleration,
-                                     prerequisites_of_calc=state_ticket)
+        self.DeclareStateOutputPort("desired_state", self._desired)
+        self.DeclareStateOutputPort("desired_acceleration", self._acceleration)
+        state_ticket = {self.discrete_state_ticket(self._state)}
         self.DeclareVectorOutputPort("path_state", 4, self._calc_path_state,
                                      prerequisites_of_calc=state_ticket)
         self.DeclareVectorOutputPort("commanded_speed", 1, self._calc_commanded_speed,
@@ -149,33 +145,28 @@ class TrajectoryTimeScaler(LeafSystem):
                 x[_FINISHED] = 1.0
             x[_SDDOT] = (sdot_new - sdot) / h
             x[_S], x[_SDOT] = s_new, sdot_new
-        discrete_state.get_mutable_vector().SetFromVector(x)
+        desired, acceleration = self._reference(x)
+        discrete_state.get_mutable_vector(self._state).SetFromVector(x)
+        discrete_state.get_mutable_vector(self._desired).SetFromVector(desired)
+        discrete_state.get_mutable_vector(self._acceleration).SetFromVector(acceleration)
+
+    def _reference(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The desired state [q(s), q'(s) s_dot] and acceleration q''(s) s_dot^2 + q'(s) s_ddot."""
+        q, dq, ddq = self._path.evaluate(x[_S])
+        return np.concatenate([q, dq * x[_SDOT]]), ddq * x[_SDOT] ** 2 + dq * x[_SDDOT]
 
     def _state_vector(self, context) -> np.ndarray:
         return context.get_discrete_state(self._state).CopyToVector()
 
-    def _calc_point(self, context, value):
-        x = self._state_vector(context)
-        s = x[_S]
-        value.set_value((x, self._path.evaluate(s)))
-
-    def _calc_desired_state(self, context, output: BasicVector):
-        x, (q, dq, _) = self._point.Eval(context)
-        output.SetFromVector(np.concatenate([q, dq * x[_SDOT]]))
-
-    def _calc_acceleration(self, context, output: BasicVector):
-        x, (_, dq, ddq) = self._point.Eval(context)
-        output.SetFromVector(ddq * x[_SDOT] ** 2 + dq * x[_SDDOT])
-
     def _calc_path_state(self, context, output: BasicVector):
-        x, _ = self._point.Eval(context)
+        x = self._state_vector(context)
         output.SetFromVector([x[_S], x[_SDOT], self._path.waypoint_index(x[_S]),
                               1.0 if x[_DWELL_LEFT] > 0 else 0.0])
 
     def _calc_commanded_speed(self, context, output: BasicVector):
-        x, _ = self._point.Eval(context)
+        x = self._state_vector(context)
         output.SetFromVector([self._table.at(x[_S]) * x[_SDOT]])
 
     def _calc_finished(self, context, output: BasicVector):
-        x, _ = self._point.Eval(context)
+        x = self._state_vector(context)
         output.SetFromVector([x[_FINISHED]])

@@ -42,7 +42,7 @@ def _step(scaler, context, cap, steps):
     history = []
     for _ in range(steps):
         update = scaler.EvalUniquePeriodicDiscreteUpdate(context)
-        context.SetDiscreteState(update.get_vector().CopyToVector())
+        context.get_mutable_discrete_state().SetFrom(update)
         context.SetTime(context.get_time() + PERIOD)
         history.append(scaler.GetOutputPort("path_state").Eval(context).copy())
     return np.array(history)
@@ -56,7 +56,7 @@ def test_planned_point_speed_never_exceeds_the_cap(path_setup, cap):
     speeds, sdots = [], []
     for _ in range(4000):
         update = scaler.EvalUniquePeriodicDiscreteUpdate(context)
-        context.SetDiscreteState(update.get_vector().CopyToVector())
+        context.get_mutable_discrete_state().SetFrom(update)
         speeds.append(scaler.GetOutputPort("commanded_speed").Eval(context)[0])
         sdots.append(scaler.GetOutputPort("path_state").Eval(context)[1])
     assert max(speeds) <= cap * (1 + 1e-9)
