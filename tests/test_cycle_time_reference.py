@@ -21,8 +21,7 @@ def setup():
                                        scenario_name="default"))
 
 
-@pytest.mark.parametrize("method, seed", [("oracle_body_part_segmentation", 0),
-                                          ("laser_scanner", 1)])
+@pytest.mark.parametrize("method, seed", [("oracle_pose_estimation", 2), ("laser_scanner", 1)])
 def test_default_cycle_time_within_one_percent_of_the_reference(setup, method, seed):
     reference = json.loads(REFERENCE.read_text())
     before = reference["cycle_time_s"][method][str(seed)]
