@@ -62,6 +62,7 @@ def _add_network_perception(builder: DiagramBuilder, robot: RobotPlant, method: 
     camera = add_camera(builder, robot.plant, robot.scene_graph, config.camera)
     perception = add_perception(builder, robot.plant, camera, method.perception,
                                 latency=config.model_latency, threads=config.threads,
+                                backend=config.backend,
                                 known=(robot.model.robot, robot.model.cell), name="perception",
                                 stall=config.stall_window)
     if config.model_latency is not None:

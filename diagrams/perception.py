@@ -24,6 +24,7 @@ from hrsf_drake.systems.perception import Perception
 def add_perception(builder: DiagramBuilder, plant: MultibodyPlant, camera: Camera,
                    method: Method | str, *, hull: OutputPort | None = None, weights=None,
                    latency: float | None = None, t_cap: float | None = None, threads: int = 2,
+                   backend: str = "auto",
                    known: Sequence[ModelInstanceIndex] | None = None, name: str | None = None,
                    stall: tuple[float, float] | None = None) -> Perception:
     """A `Perception` system for `method` with the committed weights (or `weights`), its image inputs
@@ -34,11 +35,13 @@ def add_perception(builder: DiagramBuilder, plant: MultibodyPlant, camera: Camer
     X_WC is read from `plant`'s default context: the camera must be on a body that does not move.
     `known` (the model instances of the robot and the cell) turns on the known-scene filter on the
     camera's label image (which the camera must then render). `stall`: a fault window in which no
-    frame is taken (`PerceptionPipeline`).
+    frame is taken (`PerceptionPipeline`). `backend`: the network's inference backend
+    (`PerceptionMethod`).
     """
     method = Method.parse(method) if isinstance(method, str) else method
     X_WC = camera_pose_in_world(plant, plant.CreateDefaultContext(), camera.config)
-    runner = PerceptionMethod(method, camera.intrinsics, X_WC, weights=weights, threads=threads)
+    runner = PerceptionMethod(method, camera.intrinsics, X_WC, weights=weights, threads=threads,
+                              backend=backend)
     system = builder.AddNamedSystem(name or f"perception_{method.value}", Perception(
         runner, frame_period=camera.config.period, latency=latency,
         t_cap=camera.config.period if t_cap is None else t_cap,

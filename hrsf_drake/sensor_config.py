@@ -13,6 +13,9 @@ import typing
 from hrsf_drake.camera_config import CameraConfig, DepthNoiseConfig
 from hrsf_drake.config_loading import finite_positive as _finite_positive, require
 
+# The networks' inference backends (perception/onnx_backend.py).
+INFERENCE_BACKENDS = ("auto", "onnxruntime", "torch")
+
 
 def _loop_camera() -> CameraConfig:
     """The cell's RGB-D camera as the loop runs it: the D435i-like defaults with its depth noise on."""
@@ -46,8 +49,12 @@ class PerceptionConfig:
     # The networks in the loop: their per-frame latency, measured (None: t_Cap of one frame plus
     # the real inference and 3D-extraction wall time of each frame) or configured (s).
     model_latency: typing.Optional[float] = None
-    # Torch threads of the networks in the loop.
+    # Threads of the networks in the loop (torch's, or ONNX Runtime's intra-op threads; at most
+    # the CPUs the process may use).
     threads: int = 2
+    # The networks' inference backend: "onnxruntime", "torch", or "auto" (onnxruntime where it is
+    # installed, else torch; perception/onnx_backend.py). Their outputs agree to about 1e-5.
+    backend: str = "auto"
     # A fault for fail-safe tests: [start, end] (s) in which the camera delivers no frame (a hung
     # camera or network; systems/perception_pipeline.py). Empty: none.
     stall: list[float] = dataclasses.field(default_factory=list)
@@ -79,6 +86,8 @@ class PerceptionConfig:
                                                0 <= self.model_latency <= 2), "model_latency",
                 f"must be null (measured) or seconds in [0, 2], got {self.model_latency}")
         require(1 <= self.threads <= 64, "threads", f"must be in [1, 64], got {self.threads}")
+        require(self.backend in INFERENCE_BACKENDS, "backend",
+                f"must be one of {list(INFERENCE_BACKENDS)}, got {self.backend!r}")
         require(not self.stall or (len(self.stall) == 2 and all(map(math.isfinite, self.stall))
                                    and 0 <= self.stall[0] < self.stall[1]), "stall",
                 f"needs [] or [start, end] with 0 <= start < end s, got {self.stall}")

@@ -273,3 +273,66 @@ def test_inference_leaves_the_floating_point_state_as_it_found_it(frames):
     runner.run(frame.color, frame.depth, frame.hull)
     tiny = np.array([2.2250738585072014e-308])  # the smallest normal double
     assert (tiny / 4)[0] > 0, "denormals are flushed to zero after inference"
+
+
+# ONNX Runtime against torch (perception/onnx_backend.py): the raw outputs of each network on the
+# rendered frames (logits of magnitude up to about 12) agree to this, and so do the detections.
+ONNX_OUTPUT_TOLERANCE = 2e-5
+
+
+def _denormals_flushed_here() -> bool:
+    return float(np.float32(1e-39) * np.float32(1.0)) == 0.0
+
+
+@pytest.mark.parametrize("method", list(Method), ids=lambda m: m.value)
+def test_onnxruntime_matches_torch_on_rendered_frames(method, frames):
+    from hrsf_drake.perception import networks, onnx_backend
+
+    scene, rendered = frames
+    model = weights.load_model(method=method)
+    runners = {backend: PerceptionMethod(method, scene.intrinsics, scene.X_WC, model=model,
+                                         backend=backend) for backend in ("torch", "onnxruntime")}
+    assert isinstance(runners["onnxruntime"].detector._onnx, onnx_backend.OnnxNetwork)
+    assert runners["torch"].detector._onnx is None
+    assert not _denormals_flushed_here()  # the session's option did not leak into this thread
+    for frame, _ in rendered:
+        x = networks.to_input(frame.color)
+        with torch.inference_mode(), networks.denormals_flushed():
+            reference = model.net(x).numpy()
+        out = runners["onnxruntime"].detector._onnx(x).numpy()
+        assert not _denormals_flushed_here()
+        assert out.shape == reference.shape
+        difference = float(np.abs(out - reference).max())
+        print(f"{method.value}: max |onnxruntime - torch| = {difference:.2e} "
+              f"(max |torch| = {np.abs(reference).max():.1f})")
+        assert difference <= ONNX_OUTPUT_TOLERANCE
+        # The same detections: regions, 3D points (to 0.1 mm) and depths.
+        results = {b: r.run(frame.color, frame.depth, frame.hull, frame.known_mask)
+                   for b, r in runners.items()}
+        (_, torch_points, _), (_, onnx_points, _) = results["torch"], results["onnxruntime"]
+        assert torch_points.detected == onnx_points.detected
+        assert [p.region for p in torch_points.points] == [p.region for p in onnx_points.points]
+        assert torch_points.points, "the frame must show detections to compare"
+        for a, b in zip(torch_points.points, onnx_points.points):
+            np.testing.assert_allclose(b.p_W, a.p_W, atol=1e-4)
+            assert b.depth == pytest.approx(a.depth, abs=1e-4)
+
+
+def test_inference_backend_choice_and_errors():
+    from hrsf_drake.config_loading import ConfigError
+    from hrsf_drake.perception import onnx_backend
+    from hrsf_drake.sensor_config import PerceptionConfig
+
+    assert onnx_backend.resolve_backend("auto") == "onnxruntime"  # installed with the project
+    assert onnx_backend.resolve_backend("torch") == "torch"
+    with pytest.raises(ValueError, match="unknown inference backend 'tensorrt'"):
+        onnx_backend.resolve_backend("tensorrt")
+    assert PerceptionConfig().backend == "auto"
+    with pytest.raises(ConfigError, match="backend"):
+        from hrsf_drake.scenario import load_scenario
+        load_scenario(scenario_text="{perception: {backend: tensorflow}}")
+    model = weights.load_model(method=Method.BODY_SEGMENTATION)
+    network = onnx_backend.OnnxNetwork(model, threads=64)
+    assert network.threads == onnx_backend.available_threads()  # capped at the CPUs
+    with pytest.raises(ValueError, match="takes"):
+        network(torch.zeros(1, 3, 32, 32))

@@ -27,7 +27,7 @@ import numpy as np
 import torch
 
 from hrsf_drake.camera_config import CameraIntrinsics
-from hrsf_drake.perception import extraction, networks
+from hrsf_drake.perception import extraction, networks, onnx_backend
 from hrsf_drake.perception.method_specs.base import (
     KEYPOINT_THRESHOLD, Extracted, Prediction2D, Thresholds)
 from hrsf_drake.perception.methods import Method
@@ -36,19 +36,25 @@ from hrsf_drake.perception.weights import LoadedModel, load_model
 
 
 class Detector:
-    """A loaded network and its decoding, for images of the camera's resolution."""
+    """A loaded network and its decoding, for images of the camera's resolution. `backend` runs the
+    network: "torch", "onnxruntime" or "auto" (onnxruntime where installed; `onnx_backend`)."""
 
-    def __init__(self, model: LoadedModel, threads: int | None = None):
+    def __init__(self, model: LoadedModel, threads: int | None = None, backend: str = "auto"):
         self.model = model
         self.method = model.method
         self.threads = threads
         self.thresholds = Thresholds.from_metadata(model.metadata)
+        self.backend = onnx_backend.resolve_backend(backend)
+        self._onnx = (onnx_backend.OnnxNetwork(model, threads)
+                      if self.backend == "onnxruntime" else None)
 
     def forward(self, color: np.ndarray) -> torch.Tensor:
         """The raw network output of one RGB uint8 image at the network's input size."""
         w, h = self.model.input_size
         if color.shape[:2] != (h, w):
             color = cv2.resize(color, (w, h), interpolation=cv2.INTER_AREA)
+        if self._onnx is not None:
+            return self._onnx(networks.to_input(color))
         if self.threads is not None and torch.get_num_threads() != self.threads:
             torch.set_num_threads(self.threads)
         with torch.inference_mode(), networks.denormals_flushed():
@@ -93,12 +99,13 @@ class PerceptionMethod:
 
     def __init__(self, method: Method | str, intrinsics: CameraIntrinsics, X_WC, *,
                  model: LoadedModel | None = None, weights=None, threads: int | None = 2,
-                 d_thres: float = extraction.D_THRES, d_max: float = extraction.D_MAX):
+                 backend: str = "auto", d_thres: float = extraction.D_THRES,
+                 d_max: float = extraction.D_MAX):
         self.method = Method.parse(method) if isinstance(method, str) else method
         self.model = model if model is not None else load_model(weights, self.method)
         if self.model.method is not self.method:
             raise ValueError(f"model is for {self.model.method.value}, not {self.method.value}")
-        self.detector = Detector(self.model, threads=threads)
+        self.detector = Detector(self.model, threads=threads, backend=backend)
         self.intrinsics = intrinsics
         self.X_WC = extraction.as_pose_matrix(X_WC)
         self.d_thres, self.d_max = d_thres, d_max
