@@ -72,6 +72,16 @@ def _add_network_perception(builder: DiagramBuilder, robot: RobotPlant, method: 
                                                frame_period=1.0 / config.fps)
 
 
+def describe_network_inference(systems: dict) -> str | None:
+    """"<backend> inference, <renderer> renderer" of a network approach's systems (`ApproachParts.
+    systems`: its perception and camera), None for an approach without a network."""
+    camera, perception = systems.get("camera"), systems.get("perception")
+    runner = getattr(perception, "runner", None)
+    if camera is None or runner is None:
+        return None
+    return f"{runner.detector.backend} inference, {camera.renderer_name} renderer"
+
+
 def add_hrsf_chain(inputs: ApproachInputs, perception, sensing: float,
                    preset: MethodPreset) -> ApproachParts:
     """Everything downstream of a perception system: presence, SSM per region, the limiter."""

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import os
 
 from pydrake.geometry import (
     ClippingRange,
@@ -31,13 +32,15 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder, OutputPort
 from pydrake.systems.sensors import CameraInfo, RgbdSensor
 
+from hrsf_drake import display
 from hrsf_drake.camera_config import CameraConfig, CameraIntrinsics
 from hrsf_drake.systems.depth_noise import DepthNoise
 
 _log = logging.getLogger(__name__)
 
-GL_HELP = ("RenderEngineGl needs an X display; run under Xvfb (e.g. `xvfb-run -a python ...`), or use "
-           "the camera's renderer 'vtk' (headless) or 'auto' (gl where possible, else vtk)")
+GL_HELP = ("RenderEngineGl needs an X display: set DISPLAY, or install Xvfb (Debian: xvfb), which is "
+           "then started for the process, or run under `xvfb-run -a python ...`; or use the camera's "
+           "renderer 'vtk' (headless) or 'auto' (gl where possible, else vtk)")
 
 
 @dataclasses.dataclass
@@ -52,17 +55,33 @@ class Camera:
     depth_noise: DepthNoise | None
 
 
+def vtk_params(**kwargs) -> RenderEngineVtkParams:
+    """RenderEngineVtkParams(**kwargs) with the backend that can share a process with RenderEngineGl:
+    GLX where an X display is set, else VTK's default (EGL, headless). (With a display, a VTK
+    engine on EGL that has rendered makes RenderEngineGl's first glXMakeCurrent fail, and Xlib then
+    exits the process; both backends give the same images.)"""
+    return RenderEngineVtkParams(backend="GLX" if os.environ.get("DISPLAY") else "", **kwargs)
+
+
 def ensure_renderer(scene_graph: SceneGraph, renderer: str) -> str:
     """Adds the render engine `renderer` ("vtk", "gl" or "auto") to `scene_graph` unless it has one of
     that name, and returns the name of the engine to use. An engine already added under the name
     "vtk" or "gl" (e.g. with custom lights) is used as it is.
 
+    "gl" needs an X display: without $DISPLAY a private Xvfb is started for the process where one
+    is installed (`hrsf_drake.display`). "auto" is "gl" where $DISPLAY is set (a desktop,
+    `xvfb-run`, or `display.ensure_x_display()` called before, as sims/bench_loop.py does), else
+    "vtk", so that a process that renders with VTK first (EGL) never gets a GL engine unasked.
+
     Raises:
-        RuntimeError: for "gl" where RenderEngineGl cannot be created (no X display).
+        RuntimeError: for "gl" where RenderEngineGl cannot be created (no X display, no Xvfb).
     """
     if renderer == "auto":
         if scene_graph.HasRenderer("gl"):
             return "gl"
+        if not os.environ.get("DISPLAY"):
+            _log.info("camera renderer 'auto': no X display (DISPLAY unset); using vtk")
+            return ensure_renderer(scene_graph, "vtk")
         try:
             return ensure_renderer(scene_graph, "gl")
         except RuntimeError as e:
@@ -71,8 +90,11 @@ def ensure_renderer(scene_graph: SceneGraph, renderer: str) -> str:
     if scene_graph.HasRenderer(renderer):
         return renderer
     if renderer == "vtk":
-        scene_graph.AddRenderer("vtk", MakeRenderEngineVtk(RenderEngineVtkParams()))
+        scene_graph.AddRenderer("vtk", MakeRenderEngineVtk(vtk_params()))
     elif renderer == "gl":
+        if display.ensure_x_display() is None:
+            raise RuntimeError(f"camera renderer 'gl': no X display (DISPLAY is unset) and no "
+                               f"{display.XVFB} installed. {GL_HELP}")
         try:
             engine = MakeRenderEngineGl(RenderEngineGlParams())
         except RuntimeError as e:

@@ -37,7 +37,7 @@ from hrsf_drake.perception import ground_truth
 from hrsf_drake.perception import scene_sampling as sampling
 from hrsf_drake.perception.scene_sampling import Environment, SceneSample
 from hrsf_drake.scene_geometry import instance_geometries
-from hrsf_drake.diagrams.camera import Camera, add_camera
+from hrsf_drake.diagrams.camera import Camera, add_camera, vtk_params
 
 # Where the mannequin waits when nobody is in view: behind the camera, outside its view.
 AWAY = {"base_x": -9.0, "base_y": -9.0}
@@ -60,7 +60,7 @@ class RenderedFrame:
 
 def _vtk_params(environment: Environment | None) -> RenderEngineVtkParams:
     if environment is None:
-        return RenderEngineVtkParams()
+        return vtk_params()
     lights = []
     for light in environment.lights:
         kwargs = dict(type=light.type, color=Rgba(*light.color, 1.0), intensity=light.intensity,
@@ -71,14 +71,18 @@ def _vtk_params(environment: Environment | None) -> RenderEngineVtkParams:
             kwargs["position"] = list(light.vector)
             kwargs["attenuation_values"] = [1.0, 0.0, 0.0]
         lights.append(LightParameter(**kwargs))
-    return RenderEngineVtkParams(lights=lights,
-                                 default_clear_color=list(environment.clear_color))
+    return vtk_params(lights=lights, default_clear_color=list(environment.clear_color))
 
 
 class RenderScene:
-    """The cell, the mannequin and a camera in a Diagram, with a Context to render frames from."""
+    """The cell, the mannequin and a camera in a Diagram, with a Context to render frames from.
 
-    def __init__(self, camera_config: CameraConfig, environment: Environment | None = None):
+    `renderer`: "vtk" (the training data's renderer; with the `environment`'s lights and
+    background), or "gl" / "auto" with Drake's default lights, as the camera in the loop renders
+    (`diagrams.camera.ensure_renderer`)."""
+
+    def __init__(self, camera_config: CameraConfig, environment: Environment | None = None, *,
+                 renderer: str = "vtk"):
         builder = DiagramBuilder()
         plant, scene_graph = AddMultibodyPlantSceneGraph(builder, 0.0)
         cell = add_robot_and_cell(plant)
@@ -90,8 +94,12 @@ class RenderScene:
             plant.RegisterVisualGeometry(plant.world_body(), X, Box(*c.size), f"clutter_{i}",
                                          np.array(c.color))
         plant.Finalize()
-        config = dataclasses.replace(camera_config, renderer="vtk")
-        scene_graph.AddRenderer("vtk", MakeRenderEngineVtk(_vtk_params(environment)))
+        config = dataclasses.replace(camera_config, renderer=renderer)
+        if renderer == "vtk":
+            scene_graph.AddRenderer("vtk", MakeRenderEngineVtk(_vtk_params(environment)))
+        elif environment is not None:
+            raise ValueError("RenderScene: an Environment (lights, background) needs the renderer "
+                             "'vtk'")
         self.camera: Camera = add_camera(builder, plant, scene_graph, config)
         self.plant, self.scene_graph = plant, scene_graph
         self.diagram = builder.Build()

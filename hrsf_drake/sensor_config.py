@@ -18,8 +18,9 @@ INFERENCE_BACKENDS = ("auto", "onnxruntime", "torch")
 
 
 def _loop_camera() -> CameraConfig:
-    """The cell's RGB-D camera as the loop runs it: the D435i-like defaults with its depth noise on."""
-    return CameraConfig(depth_noise=DepthNoiseConfig(enabled=True))
+    """The cell's RGB-D camera as the loop runs it: the D435i-like defaults with its depth noise on,
+    rendered by RenderEngineGl where an X display is set, else by VTK (renderer "auto")."""
+    return CameraConfig(renderer="auto", depth_noise=DepthNoiseConfig(enabled=True))
 
 
 @dataclasses.dataclass

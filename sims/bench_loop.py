@@ -23,7 +23,9 @@ import numpy as np
 
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.body_slots import NUM_SLOTS
-from hrsf_drake.diagrams.hrsf_screwing import prepare_study
+from hrsf_drake import display
+from hrsf_drake.diagrams.approach_hrsf import describe_network_inference
+from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
 from hrsf_drake.diagrams.nominal_screwing import simulate_nominal
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
@@ -118,9 +120,13 @@ def main(argv: list[str] | None = None) -> int:
     setup = prepare_study(scenario)
     duration = 3.0 if args.quick else min(20.0, setup.path.nominal_duration)
     baseline = nominal_realtime_factor(scenario, setup, duration)
-    run = simulate_screwing(setup, parse_method(args.method), seed=0)
+    display.ensure_x_display()  # a network method's camera ("auto") renders with GL where it can
+    parts = build_hrsf_screwing_diagram(setup, parse_method(args.method), 0)
+    run = simulate_screwing(setup, parse_method(args.method), seed=0, parts=parts)
     loop = run.realtime_factor
     print(f"scenario {name!r}, method {args.method}")
+    if describe_network_inference(parts.systems):
+        print(f"network and camera: {describe_network_inference(parts.systems)}")
     print(f"real-time factor, nominal Diagram (plant + controller, baseline): {baseline:6.2f}")
     print(f"real-time factor, whole HRSF loop ({parse_method(args.method).title}): {loop:6.2f} "
           f"({run.simulated_time:.1f} s simulated in {run.wall_time:.1f} s, monitors included)")

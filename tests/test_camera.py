@@ -145,14 +145,24 @@ def test_rendered_sphere_lands_where_the_intrinsics_project_it():
     assert camera.renderer_name == "vtk" and camera.depth_noise is None
 
 
-def test_add_camera_with_noise_and_the_gl_renderer_error():
+def test_add_camera_with_noise():
     plant, camera, diagram, context = _camera_scene(
         CameraConfig(width=64, height=48, depth_noise=DepthNoiseConfig(enabled=True)))
     assert camera.depth_noise is not None
     noisy = camera.depth_image.Eval(camera.depth_noise.GetMyContextFromRoot(context))
     assert noisy.width() == 64 and noisy.height() == 48
-    if not os.environ.get("DISPLAY"):
-        from pydrake.geometry import SceneGraph
-        with pytest.raises(RuntimeError, match="Xvfb"):
-            ensure_renderer(SceneGraph(), "gl")
-        assert ensure_renderer(SceneGraph(), "auto") == "vtk"
+
+
+
+def test_the_gl_renderer_without_a_display_or_xvfb_is_a_clear_error(monkeypatch):
+    from pydrake.geometry import SceneGraph
+
+    from hrsf_drake import display
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.setattr(display, "XVFB", "no-such-xvfb-binary")
+    assert display.ensure_x_display() is None and "DISPLAY" not in os.environ
+    with pytest.raises(RuntimeError, match="no X display .* Xvfb"):
+        ensure_renderer(SceneGraph(), "gl")
+    # "auto" without a display is VTK, and never starts an X server.
+    monkeypatch.setattr(display, "XVFB", "Xvfb")
+    assert ensure_renderer(SceneGraph(), "auto") == "vtk" and "DISPLAY" not in os.environ
