@@ -53,10 +53,10 @@ class Detector:
         w, h = self.model.input_size
         if color.shape[:2] != (h, w):
             color = cv2.resize(color, (w, h), interpolation=cv2.INTER_AREA)
+        if self.threads is not None and torch.get_num_threads() != self.threads:
+            torch.set_num_threads(self.threads)  # the torch network's, and the decoding's
         if self._onnx is not None:
             return self._onnx(networks.to_input(color))
-        if self.threads is not None and torch.get_num_threads() != self.threads:
-            torch.set_num_threads(self.threads)
         with torch.inference_mode(), networks.denormals_flushed():
             return self.model.net(networks.to_input(color))
 
