@@ -29,6 +29,7 @@ from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepa
 from hrsf_drake.diagrams.nominal_screwing import simulate_nominal
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
+from hrsf_drake.safety_methods import SafetyKind
 from hrsf_drake.diagrams.approaches import parse_method
 from hrsf_drake.scenario import Scenario, load_scenario
 from hrsf_drake.systems.protective_hull import ProtectiveHull
@@ -120,7 +121,8 @@ def main(argv: list[str] | None = None) -> int:
     setup = prepare_study(scenario)
     duration = 3.0 if args.quick else min(20.0, setup.path.nominal_duration)
     baseline = nominal_realtime_factor(scenario, setup, duration)
-    display.ensure_x_display()  # a network method's camera ("auto") renders with GL where it can
+    if parse_method(args.method).kind is SafetyKind.MODEL:  # its camera ("auto") renders with GL
+        display.ensure_x_display()  # where a display is set or Xvfb can start
     parts = build_hrsf_screwing_diagram(setup, parse_method(args.method), 0)
     run = simulate_screwing(setup, parse_method(args.method), seed=0, parts=parts)
     loop = run.realtime_factor
