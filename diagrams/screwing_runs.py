@@ -17,6 +17,7 @@ from hrsf_drake.metrics import CycleTime, measure_cycle_time
 from hrsf_drake.mutations import Mutation
 from hrsf_drake.safety_methods import SafetyMethod
 from hrsf_drake.systems.safety_monitor import MonitorState
+from hrsf_drake.diagrams.approach_hrsf import describe_network_inference
 from hrsf_drake.diagrams.judge import declared_reaction, judge_contact_events, judge_logged_run
 from hrsf_drake.diagrams.ssm_terms import limiting_slot_terms
 from hrsf_drake.diagrams.hrsf_screwing import (
@@ -50,6 +51,9 @@ class ScrewingRun:
     contact_verdicts: list | None = None
     # The approach-independent judge's report on the run (hrsf_drake/judge.py).
     judge: JudgeReport | None = None
+    # A network approach's "<backend> inference, <renderer> renderer" (None for the others): the
+    # GL and VTK images differ slightly, and so may the results.
+    network_inference: str | None = None
 
     @property
     def realtime_factor(self) -> float:
@@ -176,4 +180,5 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
                        contact_events=events, contact_verdicts=verdicts,
                        judge=judge_logged_run(logs, scenario, setup.preset,
                                               declared_reaction(method, scenario),
-                                              contact_verdicts=verdicts))
+                                              contact_verdicts=verdicts),
+                       network_inference=describe_network_inference(parts.systems))

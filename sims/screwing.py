@@ -283,6 +283,7 @@ def summary_json(result: StudyResult, setup) -> dict:
                       "returned_home": bool(r.cycle and r.cycle.returned_home),
                       "finished": r.finished, "simulated_time_s": r.simulated_time,
                       "wall_time_s": r.wall_time, "realtime_factor": r.realtime_factor,
+                      "network_inference": r.network_inference,
                       "contact_peaks": r.contact_peaks,
                       "collision_stop_time_s": r.collision_stop_time,
                       "contacts": [v.as_dict() for v in r.contact_verdicts or ()],

@@ -6,6 +6,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import os
 from contextlib import redirect_stdout
 
 import numpy as np
@@ -106,6 +107,9 @@ def test_quick_screwing_run_with_the_part_network_in_the_loop(network_run):
     assert summary["complete"]
     assert summary["safety_monitor"]["violations"] == 0
     assert summary["safety_monitor"]["unsafe_contacts"] == 0
+    # ONNX Runtime (installed with the project); GL only where an X display is set.
+    renderer = "gl" if os.environ.get("DISPLAY") else "vtk"
+    assert summary["runs"][0]["network_inference"] == f"onnxruntime inference, {renderer} renderer"
     # S_h comes from the measured latency, not the paper's: sensing (t_Lat-Max without t_Adj), one
     # control period of staleness, t_Adj and one more period of sampling.
     safety = load_scenario(filename=SCENARIOS, scenario_name="quick").safety
