@@ -40,7 +40,7 @@ _log = logging.getLogger(__name__)
 
 GL_HELP = ("RenderEngineGl needs an X display: set DISPLAY, or install Xvfb (Debian: xvfb), which is "
            "then started for the process, or run under `xvfb-run -a python ...`; or use the camera's "
-           "renderer 'vtk' (headless) or 'auto' (gl where possible, else vtk)")
+           "renderer 'vtk' (headless) or 'auto' (gl where DISPLAY is set, else vtk)")
 
 
 @dataclasses.dataclass

@@ -106,8 +106,8 @@ class CameraConfig:
     # (width / 2 - 0.5, height / 2 - 0.5).
     center_x: typing.Optional[float] = None
     center_y: typing.Optional[float] = None
-    # "vtk" (RenderEngineVtk, headless), "gl" (RenderEngineGl, needs an X display, e.g. Xvfb),
-    # "auto" (gl where it can be created, else vtk).
+    # "vtk" (RenderEngineVtk, headless), "gl" (RenderEngineGl, needs an X display: $DISPLAY, or a
+    # private Xvfb started for the process), "auto" (gl where $DISPLAY is set, else vtk).
     renderer: str = "vtk"
     # Name of the plant frame at the camera's pose X_WC (Drake's camera convention: z out of the lens,
     # x right, y down); the cell model's `camera_mount`.
