@@ -62,6 +62,7 @@ def _add_network_perception(builder: DiagramBuilder, robot: RobotPlant, method: 
     camera = add_camera(builder, robot.plant, robot.scene_graph, config.camera)
     perception = add_perception(builder, robot.plant, camera, method.perception,
                                 latency=config.model_latency, threads=config.threads,
+                                backend=config.backend,
                                 known=(robot.model.robot, robot.model.cell), name="perception",
                                 stall=config.stall_window)
     if config.model_latency is not None:
@@ -69,6 +70,16 @@ def _add_network_perception(builder: DiagramBuilder, robot: RobotPlant, method: 
     return perception, camera, network_sensing(preset.max_latency,
                                                plc_delay=scenario.safety.plc_delay,
                                                frame_period=1.0 / config.fps)
+
+
+def describe_network_inference(systems: dict) -> str | None:
+    """"<backend> inference, <renderer> renderer" of a network approach's systems (`ApproachParts.
+    systems`: its perception and camera), None for an approach without a network."""
+    camera, perception = systems.get("camera"), systems.get("perception")
+    runner = getattr(perception, "runner", None)
+    if camera is None or runner is None:
+        return None
+    return f"{runner.detector.backend} inference, {camera.renderer_name} renderer"
 
 
 def add_hrsf_chain(inputs: ApproachInputs, perception, sensing: float,

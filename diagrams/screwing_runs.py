@@ -17,6 +17,7 @@ from hrsf_drake.metrics import CycleTime, measure_cycle_time
 from hrsf_drake.mutations import Mutation
 from hrsf_drake.safety_methods import SafetyMethod
 from hrsf_drake.systems.safety_monitor import MonitorState
+from hrsf_drake.diagrams.approach_hrsf import describe_network_inference
 from hrsf_drake.diagrams.judge import declared_reaction, judge_contact_events, judge_logged_run
 from hrsf_drake.diagrams.ssm_terms import limiting_slot_terms
 from hrsf_drake.diagrams.truth_monitors import TRUTH_HUMAN_POSITION, TRUTH_ROBOT_STATE
@@ -53,6 +54,9 @@ class ScrewingRun:
     judge: JudgeReport | None = None
     # s spent replaying the truth blocks after the loop (0 where they ran in it; not in wall_time).
     replay_wall_time: float = 0.0
+    # A network approach's "<backend> inference, <renderer> renderer" (None for the others): the
+    # GL and VTK images differ slightly, and so may the results.
+    network_inference: str | None = None
 
     @property
     def realtime_factor(self) -> float:
@@ -185,6 +189,8 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
                        protective_distance=s_p, monitor=monitor, logs=logs,
                        contact_peaks=contact_peaks, collision_stop_time=stop_time,
                        contact_events=events, contact_verdicts=verdicts,
-                       replay_wall_time=replay_wall, judge=judge_logged_run(logs, scenario, setup.preset,
+                       replay_wall_time=replay_wall,
+                       judge=judge_logged_run(logs, scenario, setup.preset,
                                               declared_reaction(method, scenario),
-                                              contact_verdicts=verdicts))
+                                              contact_verdicts=verdicts),
+                       network_inference=describe_network_inference(parts.systems))

@@ -28,10 +28,13 @@ import numpy as np
 
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.body_slots import NUM_SLOTS
+from hrsf_drake import display
+from hrsf_drake.diagrams.approach_hrsf import describe_network_inference
 from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
 from hrsf_drake.diagrams.nominal_screwing import simulate_nominal
 from hrsf_drake.diagrams.screwing_runs import simulate_screwing
 from hrsf_drake.perception.types import BodyPoint, PerceptionOutput, PerceptionStatus
+from hrsf_drake.safety_methods import SafetyKind
 from hrsf_drake.diagrams.approaches import parse_method
 from hrsf_drake.scenario import Scenario, load_scenario
 from hrsf_drake.systems.protective_hull import ProtectiveHull
@@ -124,12 +127,17 @@ def main(argv: list[str] | None = None) -> int:
     duration = 3.0 if args.quick else min(20.0, setup.path.nominal_duration)
     baseline = nominal_realtime_factor(scenario, setup, duration)
     method = parse_method(args.method)
-    run = simulate_screwing(setup, method, seed=0)
+    if method.kind is SafetyKind.MODEL:  # its camera ("auto") renders with GL
+        display.ensure_x_display()  # where a display is set or Xvfb can start
+    parts = build_hrsf_screwing_diagram(setup, method, 0)
+    run = simulate_screwing(setup, method, seed=0, parts=parts)
     inside = simulate_screwing(setup, method, seed=0, parts=build_hrsf_screwing_diagram(
         setup, method, 0, truth_in_loop=True))
     loop = run.realtime_factor
     episode = run.simulated_time / (run.wall_time + run.replay_wall_time)
     print(f"scenario {name!r}, method {args.method}")
+    if describe_network_inference(parts.systems):
+        print(f"network and camera: {describe_network_inference(parts.systems)}")
     print(f"real-time factor, nominal Diagram (plant + controller, baseline): {baseline:6.2f}")
     print(f"real-time factor, whole HRSF loop ({method.title}): {loop:6.2f} "
           f"({run.simulated_time:.1f} s simulated in {run.wall_time:.1f} s; the truth blocks "
