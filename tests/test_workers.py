@@ -244,7 +244,7 @@ def test_the_stand_outside_worker_stands_at_sp_plus_margin_before_stepping_in(se
 def test_two_workers_are_seen_by_the_oracle_the_scanner_and_the_monitor(setup):
     from hrsf_drake.systems.laser_scanner import LaserScanner
     study = worker_setup(setup, "two_workers_in_line", max_time=1.0)
-    parts = build_hrsf_screwing_diagram(study, ORACLE)
+    parts = build_hrsf_screwing_diagram(study, ORACLE, truth_in_loop=True)
     assert len(parts.workers.systems) == 2
     perception = parts.systems["perception"]
     context = parts.new_context(0, study.path.home)
