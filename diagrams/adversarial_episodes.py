@@ -63,10 +63,12 @@ def episode_name(scenario_name: str, worker: str,
 
 @functools.lru_cache(maxsize=8)
 def episode_setup(scenario_file: str, scenario_name: str, workers_file: str,
-                  worker: str) -> StudySetup:
-    """The study setup of an episode: the named scenario with the named worker (or its own
-    scripted one); cached, so that a worker process reuses it over its tasks."""
-    scenario = load_scenario(filename=scenario_file, scenario_name=scenario_name)
+                  worker: str, scenario_text: str | None = None) -> StudySetup:
+    """The study setup of an episode: the named scenario (with the inline override
+    `scenario_text` on top, as `sims/screwing.py --scenario_text` layers it) with the named worker
+    (or its own scripted one); cached, so that a worker process reuses it over its tasks."""
+    scenario = load_scenario(filename=scenario_file, scenario_name=scenario_name,
+                             scenario_text=scenario_text)
     if worker == SCRIPTED:
         return prepare_study(scenario)
     return prepare_study(with_worker(scenario, load_worker(worker, workers_file)))
@@ -94,17 +96,28 @@ def run_episodes(task: EpisodeTask) -> list[dict]:
     rows = []
     for seed in task.seeds:
         row = {"key": task.key(seed), "mutation": task.mutation, "approach": task.approach,
-               "worker": task.name, "seed": seed, "error": None}
-        start = time.perf_counter()
-        try:
-            run = simulate_screwing(setup, method, seed, parts=parts)
-        except Exception as e:  # noqa: BLE001 - a failed episode is recorded, never dropped
-            row.update(error=f"{type(e).__name__}: {e}", wall_time_s=time.perf_counter() - start)
-            rows.append(row)
-            continue
-        row.update(terms=terms, slots=slots, judge=run.judge.as_dict(), monitor_violations=run.monitor.totals()["violations"],
-                   finished=run.finished, simulated_time_s=run.simulated_time,
-                   wall_time_s=run.wall_time)
+               "worker": task.name, "seed": seed}
+        run, fields = judged_episode(setup, method, seed, parts)
+        row.update(fields)
+        if run is not None:
+            row.update(terms=terms, slots=slots)
         rows.append(row)
     return rows
+
+
+def judged_episode(setup: StudySetup, method, seed: int, parts) -> tuple[object, dict]:
+    """One episode in a built Diagram (`parts`): the run (None where it failed) and what every
+    episode table records of it: the judge's counts (`JudgeReport.as_dict()`, under "judge"), the
+    old monitor's violations, whether the cycle finished, the simulated and wall time, and an
+    `error` (None when the episode ran; a failed episode is recorded, never dropped)."""
+    start = time.perf_counter()
+    try:
+        run = simulate_screwing(setup, method, seed, parts=parts)
+    except Exception as e:  # noqa: BLE001 - a failed episode is recorded, never dropped
+        return None, {"error": f"{type(e).__name__}: {e}",
+                      "wall_time_s": time.perf_counter() - start}
+    return run, {"error": None, "judge": run.judge.as_dict(),
+                 "monitor_violations": run.monitor.totals()["violations"],
+                 "finished": run.finished, "simulated_time_s": run.simulated_time,
+                 "wall_time_s": run.wall_time}
 

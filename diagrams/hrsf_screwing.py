@@ -86,15 +86,23 @@ class HrsfScrewingDiagram:
     physical: PhysicalMannequin | None = None  # the worker in the robot's plant, if physical
     workers: Workers | None = None  # the kinematic workers (None with a physical one)
 
-    def new_context(self, seed: int, home: np.ndarray):
+    def new_context(self, seed: int, home: np.ndarray, human=None):
         """A Context for one run: the worker and the perception's errors drawn from `seed`, the
-        robot at `home`."""
+        robot at `home`. `human` (a HumanConfig; by default the Diagram's own) gives the run a
+        scripted worker of other parameters (walking speed, spots, timing) in the same Diagram; it
+        must have the Diagram's adversary, worker kind and stature (they are built in)."""
+        human = self.scenario.human if human is None else human
+        own = self.scenario.human
+        for name in ("adversary", "physical", "stature"):
+            if getattr(human, name, None) != getattr(own, name, None):
+                raise ValueError(f"human.{name}: the Diagram was built with {getattr(own, name)!r}, "
+                                 f"a run cannot have {getattr(human, name)!r}")
         context = self.diagram.CreateDefaultContext()
         if self.workers is not None:
-            self.workers.set_seed(context, self.scenario.human, seed,
+            self.workers.set_seed(context, human, seed,
                                   duration=self.scenario.simulation.max_time)
         else:
-            (script,) = worker_scripts(self.scenario.human, seed,
+            (script,) = worker_scripts(human, seed,
                                        duration=self.scenario.simulation.max_time)
             self.human_motion.set_script(self.human_motion.GetMyMutableContextFromRoot(context),
                                          script)

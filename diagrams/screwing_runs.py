@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import csv
 import dataclasses
 import math
 import time
+from pathlib import Path
 
 import numpy as np
 from pydrake.systems.analysis import Simulator
@@ -114,7 +116,9 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
                                             mutation=mutation)
     elif parts.method != method:
         raise ValueError(f"the Diagram given is for {parts.method.name}, not {method.name}")
-    simulator = Simulator(parts.diagram, parts.new_context(seed, setup.path.home))
+    # The run's worker is `setup`'s (a Diagram of the same structure may serve several).
+    simulator = Simulator(parts.diagram, parts.new_context(seed, setup.path.home,
+                                                           human=scenario.human))
     context = simulator.get_mutable_context()
     simulator.set_target_realtime_rate(scenario.simulation.target_realtime_rate)
     diagram = parts.diagram
@@ -177,3 +181,29 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
                        judge=judge_logged_run(logs, scenario, setup.preset,
                                               declared_reaction(method, scenario),
                                               contact_verdicts=verdicts))
+
+
+def write_run_csv(run_: ScrewingRun, path) -> Path:
+    """Writes a run's log (`ScrewingRun.table()`) as CSV, with the limiting region and the phase
+    by name."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    columns = run_.table()
+    names = list(columns)
+    names.insert(names.index("limiting_slot"), "limiting_region")
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow([n for n in names if n != "limiting_slot"])
+        for i in range(len(columns["time"])):
+            row = []
+            for name in names:
+                if name == "limiting_slot":
+                    continue
+                if name == "limiting_region":
+                    row.append(limiting_region_name(columns["limiting_slot"][i]))
+                elif name == "phase":
+                    row.append(phase_name(columns["phase"][i]))
+                else:
+                    row.append(f"{columns[name][i]:.6g}")
+            writer.writerow(row)
+    return path

@@ -105,6 +105,10 @@ class HumanConfig:
     """
 
     enabled: bool = True
+    # Body height (m). A PLACEHOLDER on branch `campaign`, so that worker populations
+    # (hrsf_drake/worker_population.py) can set it: branch `stature` owns this field, its validation
+    # (1.50-1.95 m) and the mannequin's scaling; here it has no effect yet.
+    stature: float = 1.75
     # False: a kinematic worker (seen, never touched). True: the compliant, PD-driven mannequin in
     # the robot's plant (hrsf_drake/physical_mannequin.py), so that contacts are simulated and their
     # forces and pressures measured (slower).

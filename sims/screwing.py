@@ -22,7 +22,6 @@ and the Diagram's .dot (and .svg where Graphviz is installed).
 from __future__ import annotations
 
 import argparse
-import csv
 import dataclasses
 import json
 import math
@@ -40,8 +39,7 @@ from hrsf_drake.contact_classes import contact_table, format_contact_table
 from hrsf_drake.diagrams.graphviz import write_graphviz
 from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
 from hrsf_drake.diagrams.judge import judge_totals
-from hrsf_drake.diagrams.screwing_runs import (
-    ScrewingRun, limiting_region_name, phase_name, simulate_screwing)
+from hrsf_drake.diagrams.screwing_runs import ScrewingRun, simulate_screwing, write_run_csv
 from hrsf_drake.diagrams.approaches import DEFAULT_METHODS, all_method_names, parse_method
 from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
 from hrsf_drake.scenario import Scenario, load_scenario
@@ -189,7 +187,7 @@ def write_outputs(result: StudyResult, setup, out: Path, seed: int) -> list[Path
     files = []
     for summary in result.summaries:
         for run_ in summary.runs:
-            files.append(_write_csv(run_, out / "runs" / f"{run_.method.name}_seed{run_.seed}.csv"))
+            files.append(write_run_csv(run_, out / "runs" / f"{run_.method.name}_seed{run_.seed}.csv"))
         files.append(_plot(summary.runs[0], out / "plots" / f"{summary.method.name}.png"))
     files += write_graphviz(build_hrsf_screwing_diagram(
         setup, result.summaries[0].method, seed).diagram, out / "diagram.dot")
@@ -197,29 +195,6 @@ def write_outputs(result: StudyResult, setup, out: Path, seed: int) -> list[Path
     summary_file.write_text(json.dumps(summary_json(result, setup), indent=2))
     files.append(summary_file)
     return files
-
-
-def _write_csv(run_: ScrewingRun, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    columns = run_.table()
-    names = list(columns)
-    names.insert(names.index("limiting_slot"), "limiting_region")
-    with path.open("w", newline="") as f:
-        writer = csv.writer(f)
-        writer.writerow([n for n in names if n != "limiting_slot"])
-        for i in range(len(columns["time"])):
-            row = []
-            for name in names:
-                if name == "limiting_slot":
-                    continue
-                if name == "limiting_region":
-                    row.append(limiting_region_name(columns["limiting_slot"][i]))
-                elif name == "phase":
-                    row.append(phase_name(columns["phase"][i]))
-                else:
-                    row.append(f"{columns[name][i]:.6g}")
-            writer.writerow(row)
-    return path
 
 
 def _plot(run_: ScrewingRun, path: Path) -> Path:

@@ -1,0 +1,161 @@
+"""A campaign's unit of work: a few episodes that share one Diagram, run in a worker process.
+
+`run_campaign_task` gets a tuple of picklable `CampaignEpisode`s (hrsf_drake/campaign_spec.py) with the
+same `diagram_key`, builds that Diagram once (cached in the process: a later task of the same key
+reuses it) and runs each episode in a new Context with the worker drawn for it (its walking speed
+and sitting go into the run's HumanConfig, `HrsfScrewingDiagram.new_context`); it returns one flat
+row per episode (the columns of `hrsf_drake.campaign_table.SCHEMA`), an error row where an episode
+failed. pydrake never frees a Diagram that holds Python systems: a Dask worker process that has run
+`max_tasks` tasks retires itself (its nanny starts a fresh process) and hands its next task back to
+the scheduler (`distributed.Reschedule`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import logging
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hrsf_drake.campaign_spec import CampaignEpisode
+from hrsf_drake.human_motion import PHASES
+from hrsf_drake.scenario import load_scenario
+from hrsf_drake.diagrams.adversarial_episodes import episode_setup, judged_episode
+from hrsf_drake.diagrams.approaches import parse_method
+from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram
+from hrsf_drake.diagrams.screwing_runs import ScrewingRun, write_run_csv
+
+# A speed cap within this fraction of full speed counts as full speed.
+FULL_SPEED_TOLERANCE = 1e-3
+
+_DIAGRAMS: dict[tuple, tuple] = {}  # per process: diagram_key -> (setup, Diagram)
+_TASKS_RUN = 0
+_RETIRING = False
+_log = logging.getLogger(__name__)
+
+
+def _diagram(episode: CampaignEpisode):
+    key = episode.diagram_key
+    if key not in _DIAGRAMS:
+        setup = episode_setup(episode.scenario_file, episode.scenario_name, episode.workers_file,
+                              episode.worker, episode.diagram_text or None)
+        method = parse_method(episode.approach)
+        _DIAGRAMS[key] = (setup, build_hrsf_screwing_diagram(setup, method, episode.seed))
+    return _DIAGRAMS[key]
+
+
+def _run_setup(setup, episode: CampaignEpisode):
+    """The Diagram's setup with the episode's own worker (the values drawn per run)."""
+    if episode.scenario_text == episode.diagram_text:
+        return setup
+    whole = load_scenario(filename=episode.scenario_file, scenario_name=episode.scenario_name,
+                          scenario_text=episode.scenario_text)
+    scenario = dataclasses.replace(setup.scenario, human=whole.human)
+    if scenario != whole:
+        raise ValueError("the episode's override changes more than the worker's per-run values "
+                         f"({episode.scenario_text!r} against {episode.diagram_text!r})")
+    return dataclasses.replace(setup, scenario=scenario)
+
+
+def full_speed_shares(run: ScrewingRun, full_speed: float) -> dict[str, float]:
+    """The share of the run's samples at full speed (the speed cap at `full_speed`), overall and
+    per phase of the (first) worker (NaN for a phase the run does not reach)."""
+    columns = run.table()
+    at_full = columns["speed_cap"] >= full_speed * (1 - FULL_SPEED_TOLERANCE)
+    shares = {"full_speed_share": float(np.mean(at_full)) if len(at_full) else np.nan}
+    for index, phase in enumerate(PHASES):
+        mask = columns["phase"] == index
+        shares[f"full_speed_share_{phase}"] = float(np.mean(at_full[mask])) if mask.any() else np.nan
+    return shares
+
+
+def episode_row(episode: CampaignEpisode, run: ScrewingRun | None, fields: dict,
+                full_speed: float) -> dict:
+    """The episode's flat row (`campaign_table.SCHEMA`)."""
+    row = {"key": episode.key, "approach": episode.approach,
+           "scenario_name": episode.scenario_name, "variant": episode.variant,
+           "sweep": episode.sweep, "member": episode.member, "worker": episode.worker,
+           "seed": episode.seed, "stature_m": episode.stature,
+           "walking_speed_m_per_s": episode.walking_speed, "sitting": episode.sitting,
+           "scenario_text": episode.scenario_text, "rerun": episode.rerun_command(),
+           "worker_pid": os.getpid(), "error": fields.get("error"),
+           "wall_time_s": fields.get("wall_time_s")}
+    if run is None:
+        return row
+    returned = bool(run.cycle is not None and run.cycle.returned_home)
+    row.update(cycle_time_s=run.cycle.duration if returned else np.nan, returned_home=returned,
+               finished=fields["finished"], simulated_time_s=fields["simulated_time_s"],
+               monitor_violations=fields["monitor_violations"],
+               min_true_separation_m=float(np.min(run.table()["true_separation"])))
+    row.update({f"judge_{name}": value for name, value in fields["judge"].items()})
+    row.update(full_speed_shares(run, full_speed))
+    return row
+
+
+def csv_name(episode: CampaignEpisode) -> str:
+    digest = hashlib.sha1(episode.key.encode()).hexdigest()[:8]
+    return f"{episode.approach}_{episode.member}_seed{episode.seed}_{digest}.csv"
+
+
+def run_campaign_task(episodes: tuple[CampaignEpisode, ...], *, csv_dir: str | None = None,
+                      max_tasks: int = 0) -> list[dict]:
+    """Runs `episodes` (one diagram_key) and returns their rows; `csv_dir`: also each run's log
+    as CSV there; `max_tasks` > 0: the worker process retires after that many tasks."""
+    _count_or_retire(max_tasks)
+    keys = {e.diagram_key for e in episodes}
+    if len(keys) != 1:
+        raise ValueError(f"a task's episodes must share one Diagram, got {len(keys)}")
+    start = time.perf_counter()
+    try:
+        setup, parts = _diagram(episodes[0])
+    except Exception as e:  # noqa: BLE001 - a failed episode is recorded, never dropped
+        error = {"error": f"{type(e).__name__}: {e}", "wall_time_s": time.perf_counter() - start}
+        return [episode_row(e_, None, error, 0.0) for e_ in episodes]
+    method = parts.method
+    rows = []
+    for episode in episodes:
+        try:
+            run_setup = _run_setup(setup, episode)
+        except Exception as e:  # noqa: BLE001
+            rows.append(episode_row(episode, None, {"error": f"{type(e).__name__}: {e}"}, 0.0))
+            continue
+        run, fields = judged_episode(run_setup, method, episode.seed, parts)
+        rows.append(episode_row(episode, run, fields, run_setup.scenario.safety.full_speed))
+        if run is not None and csv_dir:
+            write_run_csv(run, Path(csv_dir) / csv_name(episode))
+    return rows
+
+
+def _count_or_retire(max_tasks: int) -> None:
+    """Counts the process's tasks; past `max_tasks`, inside a Dask worker with a nanny, starts
+    the worker's retirement and hands this task back (`Reschedule`)."""
+    global _TASKS_RUN, _RETIRING
+    if max_tasks > 0 and _TASKS_RUN >= max_tasks:
+        try:
+            from distributed import Reschedule, get_worker
+            worker = get_worker()
+        except (ImportError, ValueError):
+            worker = None  # not in a Dask worker: nothing to recycle
+        if worker is not None and worker.nanny is not None:
+            if not _RETIRING:
+                _RETIRING = True
+                worker.loop.add_callback(_retire, worker, _TASKS_RUN)
+            raise Reschedule()
+    _TASKS_RUN += 1
+
+
+async def _retire(worker, tasks: int) -> None:
+    """Once the client has fetched this worker's results (at most 30 s), closes it gracefully; its
+    nanny starts a fresh process."""
+    import asyncio
+    for _ in range(300):
+        if not worker.data:
+            break
+        await asyncio.sleep(0.1)
+    _log.info("hrsf campaign: recycling worker %s (pid %d) after %d tasks", worker.address,
+              os.getpid(), tasks)
+    await worker.close_gracefully(restart=True, reason=f"hrsf-recycled-after-{tasks}-tasks")
