@@ -5,16 +5,14 @@ same `diagram_key`, builds that Diagram once (cached in the process: a later tas
 reuses it) and runs each episode in a new Context with the worker drawn for it (its walking speed
 and sitting go into the run's HumanConfig, `HrsfScrewingDiagram.new_context`); it returns one flat
 row per episode (the columns of `hrsf_drake.campaign_table.SCHEMA`), an error row where an episode
-failed. pydrake never frees a Diagram that holds Python systems: a Dask worker process that has run
-`max_tasks` tasks retires itself (its nanny starts a fresh process) and hands its next task back to
-the scheduler (`distributed.Reschedule`).
+failed. pydrake never frees a Diagram that holds Python systems: the campaign runner
+(`campaign_runner.py`) restarts a worker process after a few tasks.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import hashlib
-import logging
 import os
 import time
 from pathlib import Path
@@ -33,9 +31,6 @@ from hrsf_drake.diagrams.screwing_runs import ScrewingRun, write_run_csv
 FULL_SPEED_TOLERANCE = 1e-3
 
 _DIAGRAMS: dict[tuple, tuple] = {}  # per process: diagram_key -> (setup, Diagram)
-_TASKS_RUN = 0
-_RETIRING = False
-_log = logging.getLogger(__name__)
 
 
 def _diagram(episode: CampaignEpisode):
@@ -101,11 +96,10 @@ def csv_name(episode: CampaignEpisode) -> str:
     return f"{episode.approach}_{episode.member}_seed{episode.seed}_{digest}.csv"
 
 
-def run_campaign_task(episodes: tuple[CampaignEpisode, ...], *, csv_dir: str | None = None,
-                      max_tasks: int = 0) -> list[dict]:
+def run_campaign_task(episodes: tuple[CampaignEpisode, ...], *,
+                      csv_dir: str | None = None) -> list[dict]:
     """Runs `episodes` (one diagram_key) and returns their rows; `csv_dir`: also each run's log
-    as CSV there; `max_tasks` > 0: the worker process retires after that many tasks."""
-    _count_or_retire(max_tasks)
+    as CSV there."""
     keys = {e.diagram_key for e in episodes}
     if len(keys) != 1:
         raise ValueError(f"a task's episodes must share one Diagram, got {len(keys)}")
@@ -128,34 +122,3 @@ def run_campaign_task(episodes: tuple[CampaignEpisode, ...], *, csv_dir: str | N
         if run is not None and csv_dir:
             write_run_csv(run, Path(csv_dir) / csv_name(episode))
     return rows
-
-
-def _count_or_retire(max_tasks: int) -> None:
-    """Counts the process's tasks; past `max_tasks`, inside a Dask worker with a nanny, starts
-    the worker's retirement and hands this task back (`Reschedule`)."""
-    global _TASKS_RUN, _RETIRING
-    if max_tasks > 0 and _TASKS_RUN >= max_tasks:
-        try:
-            from distributed import Reschedule, get_worker
-            worker = get_worker()
-        except (ImportError, ValueError):
-            worker = None  # not in a Dask worker: nothing to recycle
-        if worker is not None and worker.nanny is not None:
-            if not _RETIRING:
-                _RETIRING = True
-                worker.loop.add_callback(_retire, worker, _TASKS_RUN)
-            raise Reschedule()
-    _TASKS_RUN += 1
-
-
-async def _retire(worker, tasks: int) -> None:
-    """Once the client has fetched this worker's results (at most 30 s), closes it gracefully; its
-    nanny starts a fresh process."""
-    import asyncio
-    for _ in range(300):
-        if not worker.data:
-            break
-        await asyncio.sleep(0.1)
-    _log.info("hrsf campaign: recycling worker %s (pid %d) after %d tasks", worker.address,
-              os.getpid(), tasks)
-    await worker.close_gracefully(restart=True, reason=f"hrsf-recycled-after-{tasks}-tasks")

@@ -4,9 +4,10 @@ One code path for a `LocalCluster` (one single-threaded worker process per core 
 existing cluster (`scheduler`: its address). The episodes not yet in the table (with
 `retry_failed`, the failed ones too) are grouped into tasks of one Diagram (`group_tasks`) and
 submitted; each finished task's rows go to a new part file at once, so that a killed campaign
-resumes where it stopped. A worker that dies mid-task (killed, out of memory) has its task retried
-by the scheduler (`ALLOWED_FAILURES` times on a LocalCluster); when the retries are spent, its
-episodes are recorded as error rows (`KilledWorker: ...`), never dropped.
+resumes where it stopped. Each Dask worker runs its tasks in a child process that is replaced after
+`max_tasks_per_worker` tasks (pydrake never frees a Diagram). A task whose process dies mid-task
+(killed, out of memory) is retried (`ALLOWED_FAILURES` times); when the retries are spent, its
+episodes are recorded as error rows (`KilledWorker: ...`, `BrokenProcessPool: ...`), never dropped.
 """
 
 from __future__ import annotations
@@ -17,6 +18,9 @@ import logging
 import os
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from multiprocessing import get_context
 from pathlib import Path
 
 from hrsf_drake.campaign_spec import CampaignEpisode, group_tasks
@@ -73,7 +77,9 @@ def run_campaign(episodes: list[CampaignEpisode], out_dir: str | Path, *,
 
     csv_dir = str(Path(out_dir).resolve() / "runs") if csv else None
     start = time.perf_counter()
-    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES}):
+    # Workers that may start the child processes that run the tasks (`_task`).
+    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
+                          "distributed.worker.daemon": False}):
         cluster = None
         if scheduler is None:
             cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
@@ -87,22 +93,8 @@ def run_campaign(episodes: list[CampaignEpisode], out_dir: str | Path, *,
             result.workers = sum(client.nthreads().values())
             result.setup_time_s = time.perf_counter() - start
             start = time.perf_counter()
-            futures = {}
-            for i, task in enumerate(tasks):
-                digest = hashlib.sha1("\n".join(e.key for e in task).encode()).hexdigest()[:12]
-                future = client.submit(run_campaign_task, task, csv_dir=csv_dir,
-                                       max_tasks=max_tasks_per_worker,
-                                       key=f"hrsf-campaign-{i:05d}-{digest}", pure=False)
-                futures[future.key] = (future, task)
             bar = _bar(len(todo), progress)
-            for future in as_completed([f for f, _ in futures.values()]):
-                task = futures.pop(future.key)[1]
-                try:
-                    rows = future.result()
-                except Exception as e:  # noqa: BLE001 - retries spent: recorded, never dropped
-                    error = {"error": f"{type(e).__name__}: {e}"}
-                    rows = [episode_row(episode, None, error, 0.0) for episode in task]
-                future.release()
+            for rows in _results(client, tasks, csv_dir, max_tasks_per_worker):
                 write_part(out_dir, rows)
                 result.ran += len(rows)
                 result.failed += sum(1 for r in rows if r["error"] is not None)
@@ -114,6 +106,56 @@ def run_campaign(episodes: list[CampaignEpisode], out_dir: str | Path, *,
                 cluster.close()
     result.wall_time_s = time.perf_counter() - start
     return result
+
+
+_POOL = None  # per Dask worker process: the child process that runs the tasks
+
+
+def _task(episodes, csv_dir, max_tasks: int) -> list[dict]:
+    """The task as a Dask worker runs it: in a child process (spawned, replaced by a fresh one
+    after `max_tasks` tasks: the Diagrams that pydrake never frees do not pile up), or in the worker
+    itself where `max_tasks` is 0 or the worker may not have children (a daemonic worker: start
+    workers with DASK_DISTRIBUTED__WORKER__DAEMON=False). A child that dies (killed, out of
+    memory) fails the task, which the scheduler retries."""
+    global _POOL
+    if max_tasks <= 0:
+        return run_campaign_task(episodes, csv_dir=csv_dir)
+    if _POOL is None:
+        try:
+            _POOL = ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn"),
+                                        max_tasks_per_child=max_tasks)
+            _POOL.submit(os.getpid).result()
+        except AssertionError:  # "daemonic processes are not allowed to have children"
+            _POOL = None
+            return run_campaign_task(episodes, csv_dir=csv_dir)
+    try:
+        return _POOL.submit(run_campaign_task, episodes, csv_dir=csv_dir).result()
+    except BrokenProcessPool:
+        _POOL = None
+        raise
+
+
+def _results(client, tasks, csv_dir, max_tasks: int):
+    """Yields each task's rows as it finishes (a task whose retries are spent gives error rows)."""
+    from distributed import as_completed
+
+    running: dict[str, tuple] = {}
+    futures = []
+    for i, task in enumerate(tasks):
+        digest = hashlib.sha1("\n".join(e.key for e in task).encode()).hexdigest()[:12]
+        future = client.submit(_task, task, csv_dir, max_tasks, retries=ALLOWED_FAILURES,
+                               key=f"hrsf-campaign-{i:05d}-{digest}", pure=False)
+        running[future.key] = task
+        futures.append(future)
+    for future in as_completed(futures):
+        task = running.pop(future.key)
+        try:
+            rows = future.result()
+        except Exception as e:  # noqa: BLE001 - retries spent: recorded, never dropped
+            rows = [episode_row(episode, None, {"error": f"{type(e).__name__}: {e}"}, 0.0)
+                    for episode in task]
+        future.release()
+        yield rows
 
 
 class _bar:

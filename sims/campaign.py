@@ -34,7 +34,7 @@ DEFAULT_OUT = Path("out") / "campaigns"
 QUICK_NAME = "quick"
 # --quick: at most this many seeds per population run, members of an `each` population, and
 # simulated seconds per episode.
-QUICK_SEEDS, QUICK_MEMBERS, QUICK_MAX_TIME = 2, 2, 2.0
+QUICK_SEEDS, QUICK_MEMBERS, QUICK_MAX_TIME = 1, 1, 1.0
 
 
 def main(argv: list[str] | None = None) -> int:
