@@ -93,7 +93,7 @@ def run_campaign(episodes: list[CampaignEpisode], out_dir: str | Path, *,
             result.workers = sum(client.nthreads().values())
             result.setup_time_s = time.perf_counter() - start
             start = time.perf_counter()
-            bar = _bar(len(todo), progress)
+            bar = _Progress(len(todo), progress)
             for rows in _results(client, tasks, csv_dir, max_tasks_per_worker):
                 write_part(out_dir, rows)
                 result.ran += len(rows)
@@ -158,7 +158,7 @@ def _results(client, tasks, csv_dir, max_tasks: int):
         yield rows
 
 
-class _bar:
+class _Progress:
     """A progress bar (tqdm) on stderr: episodes done, rate, ETA and the failures so far."""
 
     def __init__(self, total: int, enabled: bool):

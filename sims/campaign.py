@@ -115,11 +115,10 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _first_pending(episodes, out: Path, limit: int):
-    """The episodes already done and the first `limit` pending ones (--limit)."""
+    """The campaign's episodes less all but the first `limit` pending ones (--limit)."""
     from hrsf_drake.diagrams.campaign_runner import pending
-    todo = {e.key for e in pending(episodes, out)[:limit]}
-    done = {e.key for e in episodes} - {e.key for e in pending(episodes, out)}
-    return [e for e in episodes if e.key in todo or e.key in done]
+    left_out = {e.key for e in pending(episodes, out)[limit:]}
+    return [e for e in episodes if e.key not in left_out]
 
 
 if __name__ == "__main__":
