@@ -56,10 +56,9 @@ def _run_setup(setup, episode: CampaignEpisode):
     return dataclasses.replace(setup, scenario=scenario)
 
 
-def full_speed_shares(run: ScrewingRun, full_speed: float) -> dict[str, float]:
-    """The share of the run's samples at full speed (the speed cap at `full_speed`), overall and
-    per phase of the (first) worker (NaN for a phase the run does not reach)."""
-    columns = run.table()
+def full_speed_shares(columns: dict[str, np.ndarray], full_speed: float) -> dict[str, float]:
+    """The share of a run's samples (`ScrewingRun.table()`) at full speed (the speed cap at
+    `full_speed`), overall and per phase of the (first) worker (NaN for a phase not reached)."""
     at_full = columns["speed_cap"] >= full_speed * (1 - FULL_SPEED_TOLERANCE)
     shares = {"full_speed_share": float(np.mean(at_full)) if len(at_full) else np.nan}
     for index, phase in enumerate(PHASES):
@@ -82,12 +81,13 @@ def episode_row(episode: CampaignEpisode, run: ScrewingRun | None, fields: dict,
     if run is None:
         return row
     returned = bool(run.cycle is not None and run.cycle.returned_home)
+    columns = run.table()
     row.update(cycle_time_s=run.cycle.duration if returned else np.nan, returned_home=returned,
                finished=fields["finished"], simulated_time_s=fields["simulated_time_s"],
                monitor_violations=fields["monitor_violations"],
-               min_true_separation_m=float(np.min(run.table()["true_separation"])))
+               min_true_separation_m=float(np.min(columns["true_separation"])))
     row.update({f"judge_{name}": value for name, value in fields["judge"].items()})
-    row.update(full_speed_shares(run, full_speed))
+    row.update(full_speed_shares(columns, full_speed))
     return row
 
 
@@ -117,8 +117,12 @@ def run_campaign_task(episodes: tuple[CampaignEpisode, ...], *,
         except Exception as e:  # noqa: BLE001
             rows.append(episode_row(episode, None, {"error": f"{type(e).__name__}: {e}"}, 0.0))
             continue
+        cpu = time.process_time()
         run, fields = judged_episode(run_setup, method, episode.seed, parts)
         rows.append(episode_row(episode, run, fields, run_setup.scenario.safety.full_speed))
+        # The process's CPU time for the episode with its judge and row (less sensitive than the
+        # wall time to other load on the machine).
+        rows[-1]["cpu_time_s"] = time.process_time() - cpu
         if run is not None and csv_dir:
             write_run_csv(run, Path(csv_dir) / csv_name(episode))
     return rows

@@ -42,6 +42,7 @@ class CampaignRun:
     workers: int  # worker processes (threads) the cluster had at the start
     wall_time_s: float  # from the first submission to the last result
     setup_time_s: float  # starting (or connecting to) the cluster
+    cpu_time_s: float = 0.0  # the episodes' own CPU time, summed (campaign_episodes)
 
     @property
     def episodes_per_minute(self) -> float:
@@ -50,7 +51,8 @@ class CampaignRun:
     def summary(self) -> str:
         return (f"{self.ran} episode(s) run ({self.failed} failed), {self.skipped} already done, "
                 f"on {self.workers} worker(s) in {self.wall_time_s:.1f} s (+ {self.setup_time_s:.1f} s "
-                f"cluster start): throughput {self.episodes_per_minute:.2f} episodes/min")
+                f"cluster start): throughput {self.episodes_per_minute:.2f} episodes/min; "
+                f"CPU time per episode {self.cpu_time_s / max(self.ran - self.failed, 1):.1f} s")
 
 
 def pending(episodes: list[CampaignEpisode], out_dir: str | Path, *,
@@ -98,6 +100,7 @@ def run_campaign(episodes: list[CampaignEpisode], out_dir: str | Path, *,
                 write_part(out_dir, rows)
                 result.ran += len(rows)
                 result.failed += sum(1 for r in rows if r["error"] is not None)
+                result.cpu_time_s += sum(r.get("cpu_time_s") or 0.0 for r in rows)
                 bar.update(len(rows), result.failed)
             bar.close()
         finally:
@@ -120,18 +123,18 @@ def _task(episodes, csv_dir, max_tasks: int) -> list[dict]:
     global _POOL
     if max_tasks <= 0:
         return run_campaign_task(episodes, csv_dir=csv_dir)
-    if _POOL is None:
-        try:
-            _POOL = ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn"),
-                                        max_tasks_per_child=max_tasks)
-            _POOL.submit(os.getpid).result()
-        except AssertionError:  # "daemonic processes are not allowed to have children"
-            _POOL = None
-            return run_campaign_task(episodes, csv_dir=csv_dir)
     try:
+        if _POOL is None:
+            try:
+                _POOL = ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn"),
+                                            max_tasks_per_child=max_tasks)
+                _POOL.submit(os.getpid).result()
+            except AssertionError:  # "daemonic processes are not allowed to have children"
+                _POOL = None
+                return run_campaign_task(episodes, csv_dir=csv_dir)
         return _POOL.submit(run_campaign_task, episodes, csv_dir=csv_dir).result()
     except BrokenProcessPool:
-        _POOL = None
+        _POOL = None  # the next task gets a fresh process
         raise
 
 

@@ -29,7 +29,8 @@ SCHEMA = pa.schema(
      ("walking_speed_m_per_s", pa.float64()), ("sitting", pa.bool_()),
      ("scenario_text", pa.string()),
      ("cycle_time_s", pa.float64()), ("finished", pa.bool_()), ("returned_home", pa.bool_()),
-     ("simulated_time_s", pa.float64()), ("wall_time_s", pa.float64())]
+     ("simulated_time_s", pa.float64()), ("wall_time_s", pa.float64()),
+     ("cpu_time_s", pa.float64())]
     + [(f"judge_{name}", pa.int64()) for name in JUDGE_COUNTS]
     + [("judge_min_margin_m", pa.float64()), ("judge_min_margin_time_s", pa.float64()),
        ("judge_min_margin_region", pa.string()), ("judge_samples", pa.int64()),

@@ -72,10 +72,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         for sweep in args.sweep:
             parse_sweep(sweep)
-        spec = load_campaign(args.spec, name)
-        for approach in spec.approaches:
-            parse_method(approach)
-        if not args.report_only:
+        if not args.report_only:  # the report needs the table only
+            spec = load_campaign(args.spec, name)
+            for approach in spec.approaches:
+                parse_method(approach)
             episodes = plan_episodes(
                 spec, args.spec, extra_sweeps=args.sweep,
                 seeds=QUICK_SEEDS if args.quick else None,

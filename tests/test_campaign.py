@@ -283,6 +283,8 @@ def test_resume_skips_done_episodes_and_reruns_deleted_ones_on_another_cluster(
     old = {r["key"]: r["recorded_at"] for r in before}
     rerun = {r["key"] for r in after if r["recorded_at"] != old[r["key"]]}
     assert rerun == removed  # only the deleted episodes ran again, failed ones not retried
+    (out / "report.md").unlink()
+    assert campaign.main(["--report_only", "--name", "small", "--out", str(out.parent)]) == 1
     report = (out / "report.md").read_text()
     assert "laser_scanner" in report and "Failed episodes" in report
     failed = [r for r in after if r["error"] is not None]
@@ -320,3 +322,38 @@ def test_the_quick_mode_of_the_spec_file(second_cluster, tmp_path):
     assert len(rows) == 6 and all(r["error"] is None for r in rows)
     assert {r["worker"] for r in rows} >= {"scripted", "walk_at_tool"}
     assert len(list((tmp_path / "quick" / "runs").glob("*.csv"))) == 6
+
+
+def test_a_killed_child_process_fails_its_task_and_the_next_gets_a_fresh_one(tmp_path):
+    """What a Dask worker does with a task whose process dies: the task fails (the scheduler
+    retries it: `retries` of the submission) and the next task starts a new process."""
+    import os
+    import signal
+    import threading
+    import time
+    from concurrent.futures.process import BrokenProcessPool
+    from hrsf_drake.diagrams import campaign_runner as runner
+
+    spec = _write(tmp_path)
+    (episode, *_) = [e for e in plan_episodes(load_campaign(spec, "small"), spec)
+                     if e.member == "scripted_worker" and e.approach == "no_safety"]
+
+    def kill_the_child():
+        while runner._POOL is None or not runner._POOL._processes:
+            time.sleep(0.02)
+        time.sleep(0.3)
+        for pid in list(runner._POOL._processes):
+            os.kill(pid, signal.SIGKILL)
+
+    killer = threading.Thread(target=kill_the_child)
+    killer.start()
+    with pytest.raises(BrokenProcessPool):
+        runner._task((episode,), None, 2)
+    killer.join()
+    assert runner._POOL is None
+    try:
+        (row,) = runner._task((episode,), None, 2)
+    finally:
+        runner._POOL.shutdown()
+        runner._POOL = None
+    assert row["error"] is None and row["worker_pid"] != os.getpid()
