@@ -127,7 +127,9 @@ def _task(episodes, csv_dir, max_tasks: int) -> list[dict]:
         if _POOL is None:
             try:
                 _POOL = ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn"),
-                                            max_tasks_per_child=max_tasks)
+                                            max_tasks_per_child=max_tasks,
+                                            initializer=_exit_with_parent,
+                                            initargs=(os.getpid(),))
                 _POOL.submit(os.getpid).result()
             except AssertionError:  # "daemonic processes are not allowed to have children"
                 _POOL = None
@@ -136,6 +138,19 @@ def _task(episodes, csv_dir, max_tasks: int) -> list[dict]:
     except BrokenProcessPool:
         _POOL = None  # the next task gets a fresh process
         raise
+
+
+def _exit_with_parent(parent: int) -> None:
+    """In the child process: exits once the Dask worker that started it is gone (a worker closed
+    or killed does not shut its pool down)."""
+    import threading
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(0)
+
+    threading.Thread(target=watch, daemon=True, name="hrsf-exit-with-parent").start()
 
 
 def _results(client, tasks, csv_dir, max_tasks: int):
