@@ -1,0 +1,196 @@
+"""Runs a campaign's episodes on Dask `distributed`, resumably, into the Parquet episode table.
+
+One code path for a `LocalCluster` (one single-threaded worker process per core by default) and an
+existing cluster (`scheduler`: its address). The episodes not yet in the table (with
+`retry_failed`, the failed ones too) are grouped into tasks of one Diagram (`group_tasks`) and
+submitted; each finished task's rows go to a new part file at once, so that a killed campaign
+resumes where it stopped. Each Dask worker runs its tasks in a child process that is replaced after
+`max_tasks_per_worker` tasks (pydrake never frees a Diagram). A task whose process dies mid-task
+(killed, out of memory) is retried (`ALLOWED_FAILURES` times); when the retries are spent, its
+episodes are recorded as error rows (`KilledWorker: ...`, `BrokenProcessPool: ...`), never dropped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import logging
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from multiprocessing import get_context
+from pathlib import Path
+
+from hrsf_drake.campaign_spec import CampaignEpisode, group_tasks
+from hrsf_drake.campaign_table import read_rows, write_part
+from hrsf_drake.diagrams.campaign_episodes import episode_row, run_campaign_task
+
+# How often the scheduler of a LocalCluster reruns a task whose worker died.
+ALLOWED_FAILURES = 2
+
+
+@dataclasses.dataclass
+class CampaignRun:
+    """What one invocation did."""
+
+    episodes: int  # in the campaign
+    skipped: int  # already in the table
+    ran: int  # episodes run now
+    failed: int  # of those, recorded with an error
+    workers: int  # worker processes (threads) the cluster had at the start
+    wall_time_s: float  # from the first submission to the last result
+    setup_time_s: float  # starting (or connecting to) the cluster
+    cpu_time_s: float = 0.0  # the episodes' own CPU time, summed (campaign_episodes)
+
+    @property
+    def episodes_per_minute(self) -> float:
+        return 60.0 * self.ran / self.wall_time_s if self.wall_time_s > 0 else 0.0
+
+    def summary(self) -> str:
+        return (f"{self.ran} episode(s) run ({self.failed} failed), {self.skipped} already done, "
+                f"on {self.workers} worker(s) in {self.wall_time_s:.1f} s (+ {self.setup_time_s:.1f} s "
+                f"cluster start): throughput {self.episodes_per_minute:.2f} episodes/min; "
+                f"CPU time per episode {self.cpu_time_s / max(self.ran - self.failed, 1):.1f} s")
+
+
+def pending(episodes: list[CampaignEpisode], out_dir: str | Path, *,
+            retry_failed: bool = False) -> list[CampaignEpisode]:
+    """The episodes without a row in the table (or whose row is an error, with `retry_failed`)."""
+    rows = {r["key"]: r for r in read_rows(out_dir)}
+    return [e for e in episodes
+            if e.key not in rows or (retry_failed and rows[e.key]["error"] is not None)]
+
+
+def run_campaign(episodes: list[CampaignEpisode], out_dir: str | Path, *,
+                 scheduler: str | None = None, workers: int | None = None,
+                 episodes_per_task: int = 4, max_tasks_per_worker: int = 6, csv: bool = False,
+                 retry_failed: bool = False, progress: bool = True) -> CampaignRun:
+    """Runs the campaign's missing episodes and appends their rows under `out_dir`."""
+    todo = pending(episodes, out_dir, retry_failed=retry_failed)
+    tasks = group_tasks(todo, episodes_per_task)
+    result = CampaignRun(episodes=len(episodes), skipped=len(episodes) - len(todo), ran=0,
+                         failed=0, workers=0, wall_time_s=0.0, setup_time_s=0.0)
+    if not tasks:
+        return result
+    import dask
+    from distributed import Client, LocalCluster
+
+    csv_dir = str(Path(out_dir).resolve() / "runs") if csv else None
+    start = time.perf_counter()
+    # Workers that may start the child processes that run the tasks (`_task`).
+    with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
+                          "distributed.worker.daemon": False}):
+        cluster = None
+        if scheduler is None:
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                                   processes=True, dashboard_address=None,
+                                   silence_logs=logging.ERROR)
+            client = Client(cluster)
+        else:
+            client = Client(scheduler)
+        try:
+            client.wait_for_workers(1, timeout=120)
+            result.workers = sum(client.nthreads().values())
+            result.setup_time_s = time.perf_counter() - start
+            start = time.perf_counter()
+            bar = _Progress(len(todo), progress)
+            for rows in _results(client, tasks, csv_dir, max_tasks_per_worker):
+                write_part(out_dir, rows)
+                result.ran += len(rows)
+                result.failed += sum(1 for r in rows if r["error"] is not None)
+                result.cpu_time_s += sum(r.get("cpu_time_s") or 0.0 for r in rows)
+                bar.update(len(rows), result.failed)
+            bar.close()
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    result.wall_time_s = time.perf_counter() - start
+    return result
+
+
+_POOL = None  # per Dask worker process: the child process that runs the tasks
+
+
+def _task(episodes, csv_dir, max_tasks: int) -> list[dict]:
+    """The task as a Dask worker runs it: in a child process (spawned, replaced by a fresh one
+    after `max_tasks` tasks: the Diagrams that pydrake never frees do not pile up), or in the worker
+    itself where `max_tasks` is 0 or the worker may not have children (a daemonic worker: start
+    workers with DASK_DISTRIBUTED__WORKER__DAEMON=False). A child that dies (killed, out of
+    memory) fails the task, which the scheduler retries."""
+    global _POOL
+    if max_tasks <= 0:
+        return run_campaign_task(episodes, csv_dir=csv_dir)
+    try:
+        if _POOL is None:
+            try:
+                _POOL = ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn"),
+                                            max_tasks_per_child=max_tasks,
+                                            initializer=_exit_with_parent,
+                                            initargs=(os.getpid(),))
+                _POOL.submit(os.getpid).result()
+            except AssertionError:  # "daemonic processes are not allowed to have children"
+                _POOL = None
+                return run_campaign_task(episodes, csv_dir=csv_dir)
+        return _POOL.submit(run_campaign_task, episodes, csv_dir=csv_dir).result()
+    except BrokenProcessPool:
+        _POOL = None  # the next task gets a fresh process
+        raise
+
+
+def _exit_with_parent(parent: int) -> None:
+    """In the child process: exits once the Dask worker that started it is gone (a worker closed
+    or killed does not shut its pool down)."""
+    import threading
+
+    def watch():
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(0)
+
+    threading.Thread(target=watch, daemon=True, name="hrsf-exit-with-parent").start()
+
+
+def _results(client, tasks, csv_dir, max_tasks: int):
+    """Yields each task's rows as it finishes (a task whose retries are spent gives error rows)."""
+    from distributed import as_completed
+
+    running: dict[str, tuple] = {}
+    futures = []
+    for i, task in enumerate(tasks):
+        digest = hashlib.sha1("\n".join(e.key for e in task).encode()).hexdigest()[:12]
+        future = client.submit(_task, task, csv_dir, max_tasks, retries=ALLOWED_FAILURES,
+                               key=f"hrsf-campaign-{i:05d}-{digest}", pure=False)
+        running[future.key] = task
+        futures.append(future)
+    for future in as_completed(futures):
+        task = running.pop(future.key)
+        try:
+            rows = future.result()
+        except Exception as e:  # noqa: BLE001 - retries spent: recorded, never dropped
+            rows = [episode_row(episode, None, {"error": f"{type(e).__name__}: {e}"}, 0.0)
+                    for episode in task]
+        future.release()
+        yield rows
+
+
+class _Progress:
+    """A progress bar (tqdm) on stderr: episodes done, rate, ETA and the failures so far."""
+
+    def __init__(self, total: int, enabled: bool):
+        self._bar = None
+        if enabled:
+            from tqdm import tqdm
+            self._bar = tqdm(total=total, unit="episode", file=sys.stderr, smoothing=0.1,
+                             dynamic_ncols=True)
+
+    def update(self, n: int, failed: int) -> None:
+        if self._bar is not None:
+            self._bar.update(n)
+            self._bar.set_postfix(failed=failed, refresh=False)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
