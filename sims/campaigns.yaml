@@ -16,9 +16,9 @@ quick:
       seeds: 1
 
 # The safety campaign: every approach (the four oracles, the laser scanner, no safety) x (the whole
-# adversarial library of sims/workers.yaml, 15 workers x 8 seeds, each capped at its own duration
-# of 10-12 s: 16 workers x 8 seeds + the workforce population, 72 seeds, 14 s episodes on the
-# one-screw path) = 6 x (128 + 72) = 1,200 episodes.
+# adversarial library of sims/workers.yaml, 16 workers x 8 seeds, each capped at its own duration
+# of 10-12 s, + the workforce population, 72 seeds, 14 s episodes on the one-screw path)
+# = 6 x (128 + 72) = 1,200 episodes.
 safety_1200:
   approaches: [oracle_body_part_segmentation, oracle_body_recognition, oracle_pose_estimation,
                oracle_body_segmentation, laser_scanner, no_safety]
