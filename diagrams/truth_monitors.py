@@ -25,7 +25,7 @@ from pydrake.systems.primitives import Demultiplexer, LogVectorOutput, VectorLog
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 
 from hrsf_drake.cell_model import add_robot_and_cell
-from hrsf_drake.laser_scanner import bounding_radius
+from hrsf_drake.bounding_capsules import geometry_bound
 from hrsf_drake.mannequin import add_mannequin, region_geometries, worker_model_name
 from hrsf_drake.scene_geometry import instance_geometries
 from hrsf_drake.systems.judge_recorder import JudgeRecorder
@@ -45,7 +45,7 @@ class TruthGeometries:
 
     robot_ids: list
     human_regions: dict  # GeometryId -> BodyRegion
-    radii: dict  # GeometryId -> bounding radius (m)
+    bounds: dict  # GeometryId -> its bounding sphere and capsule (bounding_capsules.GeometryBound)
 
 
 def truth_geometries(scene_graph: SceneGraph, robot_plant, robot_instance, human_plant,
@@ -55,8 +55,8 @@ def truth_geometries(scene_graph: SceneGraph, robot_plant, robot_instance, human
     human_regions = {g: r for h in human_instances
                      for g, r in region_geometries(human_plant, inspector, h,
                                                    Role.kProximity).items()}
-    radii = {g: bounding_radius(inspector.GetShape(g)) for g in [*robot_ids, *human_regions]}
-    return TruthGeometries(robot_ids, human_regions, radii)
+    bounds = {g: geometry_bound(inspector.GetShape(g)) for g in [*robot_ids, *human_regions]}
+    return TruthGeometries(robot_ids, human_regions, bounds)
 
 
 def add_truth_monitors(builder: DiagramBuilder, *, setup, danger: DangerModel,
@@ -69,7 +69,7 @@ def add_truth_monitors(builder: DiagramBuilder, *, setup, danger: DangerModel,
     scenario = setup.scenario
     blocks = dict(robot_model=setup.robot_model, spheres=setup.spheres,
                   robot_geometries=geometries.robot_ids,
-                  human_geometries=geometries.human_regions, geometry_radii=geometries.radii,
+                  human_geometries=geometries.human_regions, geometry_bounds=geometries.bounds,
                   pair_distance=scenario.monitor.pair_distance)
     monitor = builder.AddNamedSystem("safety_monitor", SafetyMonitor(
         **blocks, preset=setup.preset, danger=danger, period=scenario.monitor.period,

@@ -98,14 +98,14 @@ class JudgeRecorder(LeafSystem):
     """
 
     def __init__(self, *, robot_model, spheres, robot_geometries, human_geometries: dict,
-                 geometry_radii: dict, period: float = 0.005, pair_distance: float = 3.0):
+                 geometry_bounds: dict, period: float = 0.005, pair_distance: float = 3.0):
         super().__init__()
         if not 0 < period <= 0.005:
             raise ValueError(f"period must be in (0, 0.005] s, got {period}")
         self._kinematics = RobotKinematics(robot_model.plant, spheres)
         self._search = RegionDistanceSearch(
             robot_geometries=robot_geometries, human_geometries=human_geometries,
-            geometry_radii=geometry_radii, pair_distance=pair_distance)
+            geometry_bounds=geometry_bounds, pair_distance=pair_distance)
         self._query_port = self.DeclareAbstractInputPort("query_object",
                                                          AbstractValue.Make(QueryObject()))
         n = robot_model.plant.num_positions(robot_model.model.robot)

@@ -41,6 +41,8 @@ def declare_positions_cache(system, plant, model_instance, positions_port, *, st
         x = positions_port.Eval(context)
         if state_port:
             plant.SetPositionsAndVelocities(plant_context, model_instance, x)
+        elif len(instances) == 1:
+            plant.SetPositions(plant_context, instances[0], x)
         else:
             for instance, x_i in zip(instances, np.split(x, splits)):
                 plant.SetPositions(plant_context, instance, x_i)

@@ -13,8 +13,12 @@ import math
 import numpy as np
 
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.bounding_capsules import capsule_segments, segment_distances_from
 
 REGIONS = tuple(BodyRegion)
+# m: taken off every capsule bound, so that rounding cannot lift it above its exact distance
+# (bounding_capsules.segment_distances is accurate to about 1e-7 m).
+_ROUNDING = 1e-6
 
 
 @dataclasses.dataclass(frozen=True)
@@ -47,14 +51,18 @@ class RegionDistances:
 class RegionDistanceSearch:
     """Per region, the smallest signed distance (m) of its geometries to the robot's.
 
-    Pairs are visited in the order of a lower bound (the distance between their bounding spheres); a
-    region's search stops when the bound exceeds its best exact distance, and a region whose bound
-    exceeds `pair_distance` reports that bound (it is far in any case; a lower bound of the true
-    distance). `human_geometries` maps each human geometry id to its region, so several workers
-    just work (a region's distance is the smallest over all of them).
+    The pairs whose bounding spheres are within `pair_distance` are measured exactly; a region
+    without such a pair reports the smallest bound of its pairs (it is far in any case; a lower
+    bound of the true distance). Within a region the pairs are visited in the order of a lower
+    bound (the larger of the distance between their bounding spheres and between their enclosing
+    capsules, `hrsf_drake.bounding_capsules`: exact for two capsules), and the search stops when the
+    bound reaches the best exact distance so far, so that most regions take one or two exact
+    queries. `human_geometries` maps each human geometry id to its region, so several workers just
+    work (a region's distance is the smallest over all of them). `geometry_bounds` maps every
+    geometry id to its `GeometryBound` (`bounding_capsules.geometry_bound` of its shape).
     """
 
-    def __init__(self, *, robot_geometries, human_geometries: dict, geometry_radii: dict,
+    def __init__(self, *, robot_geometries, human_geometries: dict, geometry_bounds: dict,
                  pair_distance: float):
         if not pair_distance > 0:
             raise ValueError(f"pair_distance must be > 0 m, got {pair_distance}")
@@ -62,8 +70,15 @@ class RegionDistanceSearch:
         self._human_ids = list(human_geometries)
         self._ids = self._human_ids + self._robot_ids
         self._rows = {g: k for k, g in enumerate(self._ids)}
-        self._robot_radii = np.array([geometry_radii[g] for g in self._robot_ids])
-        self._human_radii = np.array([geometry_radii[g] for g in self._human_ids])
+        bounds = [geometry_bounds[g] for g in self._ids]
+        self._axes = np.array([b.axis for b in bounds], dtype=int)
+        self._half_lengths = np.array([b.half_length for b in bounds], dtype=float)
+        n_h = len(self._human_ids)
+        spheres = np.array([b.sphere_radius for b in bounds], dtype=float)
+        self._sphere_radii = spheres[:n_h, None] + spheres[None, n_h:]
+        capsules = np.array([b.radius for b in bounds], dtype=float)
+        # Both radii, and a margin for rounding, off every pair's segment distance.
+        self._capsule_radii = capsules[:n_h, None] + capsules[None, n_h:] + _ROUNDING
         regions = np.array([REGIONS.index(r) for r in human_geometries.values()], dtype=int)
         n_r = len(self._robot_ids)
         # The pairs (human row i, robot j) in flat order i * n_r + j, grouped by region (the
@@ -76,36 +91,42 @@ class RegionDistanceSearch:
             end = start + int(np.count_nonzero(regions == k)) * n_r
             self._spans.append((k, start, end))
             start = end
+        self._span_starts = [first for _, first, _ in self._spans]
         self._pair_distance = pair_distance
 
     def search(self, query) -> RegionDistances:
         """The distances and witnesses from a SceneGraph QueryObject."""
         poses = np.array([query.GetPoseInWorld(g).GetAsMatrix34() for g in self._ids])
         n_h = len(self._human_ids)
-        c_h = poses[:n_h, :, 3]
-        c_r = poses[n_h:, :, 3]
-        gaps = (np.linalg.norm(c_h[:, None] - c_r[None], axis=2)
-                - self._human_radii[:, None] - self._robot_radii[None])
+        centers = poses[:, :, 3]
+        sphere_gaps = (np.linalg.norm(centers[:n_h, None] - centers[None, n_h:], axis=2)
+                       - self._sphere_radii).ravel()
+        start, direction = capsule_segments(poses, self._axes, self._half_lengths)
+        capsule_gaps = (segment_distances_from(start[:n_h], direction[:n_h], start[n_h:],
+                                               direction[n_h:]) - self._capsule_radii)
+        near = sphere_gaps <= self._pair_distance
+        # Near pairs by increasing bound within their region, then the far ones by their sphere
+        # bound (one sort for all: region, far, bound).
+        bound = np.where(near, np.maximum(sphere_gaps, capsule_gaps.ravel()), sphere_gaps)
+        order = np.lexsort((bound, ~near, self._pair_region))
+        pairs = order.tolist()
+        bounds = bound[order].tolist()
+        near_counts = np.add.reduceat(near[order].astype(int), self._span_starts).tolist()
         result = np.full(len(REGIONS), np.inf)
         witnesses: list = [None] * len(REGIONS)
-        flat_gaps = gaps.ravel()
-        # Each region's pairs by increasing bound (one sort for all: region first, then bound).
-        order = np.lexsort((flat_gaps, self._pair_region))
-        pairs = order.tolist()
-        bounds = flat_gaps[order].tolist()
-        for region, start, end in self._spans:
+        for (region, first, last), n_near in zip(self._spans, near_counts):
             best = math.inf
             best_pair = None
-            for k in range(start, end):
-                bound = bounds[k]
-                if bound >= best or bound > self._pair_distance:
-                    best = min(best, bound)
+            for k in range(first, first + n_near):
+                if bounds[k] >= best:
                     break
                 human, robot = self._pair_ids[pairs[k]]
                 pair = query.ComputeSignedDistancePairClosestPoints(human, robot)
                 if pair.distance < best:
                     best = pair.distance
                     best_pair = (pair, human)
+            if first + n_near < last:  # the far pairs' smallest bound, where it is smaller
+                best = min(best, bounds[first + n_near])
             if best_pair is not None:
                 witnesses[region] = _witness(*best_pair)
             result[region] = best

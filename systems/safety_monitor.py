@@ -117,14 +117,14 @@ class SafetyMonitor(LeafSystem):
     """
 
     def __init__(self, *, robot_model, spheres, robot_geometries, human_geometries: dict,
-                 geometry_radii: dict, preset: SpeedPreset, danger: DangerModel, period: float,
+                 geometry_bounds: dict, preset: SpeedPreset, danger: DangerModel, period: float,
                  speed_tolerance: float, pair_distance: float):
         super().__init__()
         self._robot_plant = robot_model.plant
         self._kinematics = RobotKinematics(robot_model.plant, spheres)
         self._search = RegionDistanceSearch(
             robot_geometries=robot_geometries, human_geometries=human_geometries,
-            geometry_radii=geometry_radii, pair_distance=pair_distance)
+            geometry_bounds=geometry_bounds, pair_distance=pair_distance)
         self._z_max = np.array([preset.speed(r) for r in REGIONS])
         self._danger = danger
         self._period = period

@@ -11,7 +11,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from hrsf_drake import hull as hull_math
 from hrsf_drake import iso13855, ssm
-from hrsf_drake.body_slots import NUM_SLOTS, slot_of
+from hrsf_drake.body_slots import NUM_SLOTS
 
 # The term ports' names and S_p.
 TERMS = ssm.TERM_NAMES + ("s_p",)
@@ -159,39 +159,44 @@ class SeparationMonitor(LeafSystem):
             return np.full(NUM_SLOTS, np.nan)
         if not output.points:
             return result
-        points = np.array([p.p_W for p in output.points], dtype=float)
+        points, slots = output.point_slots
         if self._hull_type == "cuboid":
             distances = hull_math.distance_to_cuboid(points, self._hull_port.Eval(context))
         else:
             p_A, p_B, radii = self._capsules_port.Eval(context)
             distances = hull_math.distance_to_capsules(points, p_A, p_B, radii)
-        for point, d in zip(output.points, distances):
-            slot = slot_of(point.region)
-            result[slot] = min(result[slot], d)
+        np.minimum.at(result, slots, distances)
         return result
 
     def terms(self, separation: np.ndarray) -> dict[str, np.ndarray]:
         """Each S_p term per slot, for the given separations (NaN counts as near)."""
-        near = ~(separation >= iso13855.HAND_ARM_DISTANCE)
+        near = self._near_slots(separation)
         return {name: np.where(near, self._near[name], self._far[name]) for name in TERMS}
+
+    def _term(self, separation: np.ndarray, name: str) -> np.ndarray:
+        """One entry of `terms`."""
+        return np.where(self._near_slots(separation), self._near[name], self._far[name])
+
+    @staticmethod
+    def _near_slots(separation: np.ndarray) -> np.ndarray:
+        return ~(separation >= iso13855.HAND_ARM_DISTANCE)
 
     def _calc_separation(self, context, output: BasicVector):
         output.SetFromVector(self.separations(context))
 
     def _calc_protective(self, context, output: BasicVector):
-        output.SetFromVector(self.terms(self.separations(context))["s_p"])
+        output.SetFromVector(self._term(self.separations(context), "s_p"))
 
     def _term_calc(self, name: str):
         def calc(context, output: BasicVector):
-            output.SetFromVector(self.terms(self.separations(context))[name])
+            output.SetFromVector(self._term(self.separations(context), name))
         return calc
 
     def _calc_violation(self, context, output: BasicVector):
         d = self.separations(context)
-        s_p = self.terms(d)["s_p"]
+        s_p = self._term(d, "s_p")
         output.SetFromVector(np.where(np.isnan(d) | (d < s_p), 1.0, 0.0))
 
     def _calc_min_separation(self, context, output: BasicVector):
         d = self.separations(context)
         output.SetFromVector([np.nan if np.isnan(d).any() else d.min()])
-

@@ -207,8 +207,8 @@ def _scene(robot_q, human_q, duration):
     from pydrake.systems.rendering import MultibodyPositionToGeometryPose
     from pydrake.trajectories import PiecewisePolynomial
 
+    from hrsf_drake.bounding_capsules import geometry_bound
     from hrsf_drake.cell_model import add_robot_and_cell, make_robot_model
-    from hrsf_drake.laser_scanner import bounding_radius
     from hrsf_drake.mannequin import add_mannequin, region_geometries
     from hrsf_drake.robot_geometry import robot_bounding_spheres
     from hrsf_drake.scene_geometry import instance_geometries
@@ -239,13 +239,13 @@ def _scene(robot_q, human_q, duration):
     inspector = scene_graph.model_inspector()
     robot_ids = instance_geometries(robot_plant, inspector, cell.robot, Role.kProximity)
     human_regions = region_geometries(human_plant, inspector, human)
-    radii = {g: bounding_radius(inspector.GetShape(g)) for g in robot_ids + list(human_regions)}
+    bounds = {g: geometry_bound(inspector.GetShape(g)) for g in robot_ids + list(human_regions)}
     robot_model = make_robot_model()
     spheres = robot_bounding_spheres(robot_model.plant, robot_model.scene_graph.model_inspector(),
                                      robot_model.model.robot)
     recorder = builder.AddSystem(JudgeRecorder(
         robot_model=robot_model, spheres=spheres, robot_geometries=robot_ids,
-        human_geometries=human_regions, geometry_radii=radii, period=H))
+        human_geometries=human_regions, geometry_bounds=bounds, period=H))
     builder.Connect(scene_graph.get_query_output_port(), recorder.GetInputPort("query_object"))
     builder.Connect(sources[0].get_output_port(), recorder.GetInputPort("robot_state"))
     log = LogVectorOutput(recorder.GetOutputPort("judge_sample"), builder, H)

@@ -87,6 +87,15 @@ class PerceptionOutput:
         return self._problem
 
     @functools.cached_property
+    def point_slots(self) -> tuple[np.ndarray, np.ndarray]:
+        """The points' positions p_W (N, 3) and their slots (N,) (`body_slots.slot_of`),
+        computed once per frame."""
+        from hrsf_drake.body_slots import slot_of
+
+        positions = np.array([p.p_W for p in self.points], dtype=float).reshape(-1, 3)
+        return positions, np.array([slot_of(p.region) for p in self.points], dtype=int)
+
+    @functools.cached_property
     def _problem(self) -> str | None:
         if self.status is PerceptionStatus.FAILED:
             return f"perception failed: {self.message or 'no reason given'}"
