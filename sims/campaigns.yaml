@@ -23,8 +23,10 @@ safety_1200:
   approaches: [oracle_body_part_segmentation, oracle_body_recognition, oracle_pose_estimation,
                oracle_body_segmentation, laser_scanner, no_safety]
   scenario_name: default
-  episodes_per_task: 4
-  max_tasks_per_worker: 6
+  # A task builds its Diagram once (about 1 s) for all of its episodes: one task per adversarial
+  # worker and approach (its 8 seeds); a fresh process after 3 tasks (pydrake's leaked Diagrams).
+  episodes_per_task: 8
+  max_tasks_per_worker: 3
   populations:
     - population: adversarial_library
       seeds: 8
