@@ -84,6 +84,7 @@ def episode_row(episode: CampaignEpisode, run: ScrewingRun | None, fields: dict,
     columns = run.table()
     row.update(cycle_time_s=run.cycle.duration if returned else np.nan, returned_home=returned,
                finished=fields["finished"], simulated_time_s=fields["simulated_time_s"],
+               replay_time_s=fields["replay_wall_time_s"],
                monitor_violations=fields["monitor_violations"],
                min_true_separation_m=float(np.min(columns["true_separation"])))
     row.update({f"judge_{name}": value for name, value in fields["judge"].items()})

@@ -29,6 +29,15 @@ from hrsf_drake.diagrams.campaign_episodes import episode_row, run_campaign_task
 
 # How often the scheduler of a LocalCluster reruns a task whose worker died.
 ALLOWED_FAILURES = 2
+# The Dask processes only wait while a task's child process runs its episodes: without their
+# statistical profiler (every 10 ms), GIL monitor (every 1 ms) and the frequent health and memory
+# checks they would take a tenth of a core each from the episodes (the scheduler's and the
+# workers' own CPU, measured with `ps`; see the closing note of the Campaigns issue).
+QUIET_DASK = {"distributed.worker.profile.enabled": False,
+              "distributed.admin.system-monitor.gil.enabled": False,
+              "distributed.admin.system-monitor.interval": "2s",
+              "distributed.admin.tick.interval": "500ms",
+              "distributed.worker.memory.monitor-interval": "1s"}
 
 
 @dataclasses.dataclass
@@ -43,6 +52,10 @@ class CampaignRun:
     wall_time_s: float  # from the first submission to the last result
     setup_time_s: float  # starting (or connecting to) the cluster
     cpu_time_s: float = 0.0  # the episodes' own CPU time, summed (campaign_episodes)
+    # The CPU time of the Dask worker processes themselves (not their tasks' child processes;
+    # with max_tasks_per_worker 0 the episodes run in the workers and count here too) and of
+    # this process (scheduler, client, table), while the episodes ran.
+    overhead_cpu_s: float = 0.0
 
     @property
     def episodes_per_minute(self) -> float:
@@ -52,7 +65,12 @@ class CampaignRun:
         return (f"{self.ran} episode(s) run ({self.failed} failed), {self.skipped} already done, "
                 f"on {self.workers} worker(s) in {self.wall_time_s:.1f} s (+ {self.setup_time_s:.1f} s "
                 f"cluster start): throughput {self.episodes_per_minute:.2f} episodes/min; "
-                f"CPU time per episode {self.cpu_time_s / max(self.ran - self.failed, 1):.1f} s")
+                f"CPU time per episode {self.cpu_time_s / max(self.ran - self.failed, 1):.1f} s; "
+                f"the Dask processes and this one used {self.overhead_share:.1%} of a core")
+
+    @property
+    def overhead_share(self) -> float:
+        return self.overhead_cpu_s / self.wall_time_s if self.wall_time_s > 0 else 0.0
 
 
 def pending(episodes: list[CampaignEpisode], out_dir: str | Path, *,
@@ -79,9 +97,10 @@ def run_campaign(episodes: list[CampaignEpisode], out_dir: str | Path, *,
 
     csv_dir = str(Path(out_dir).resolve() / "runs") if csv else None
     start = time.perf_counter()
-    # Workers that may start the child processes that run the tasks (`_task`).
+    # Workers that may start the child processes that run the tasks (`_task`), and that keep
+    # their own CPU use low while they wait on them (`QUIET_DASK`).
     with dask.config.set({"distributed.scheduler.allowed-failures": ALLOWED_FAILURES,
-                          "distributed.worker.daemon": False}):
+                          "distributed.worker.daemon": False, **QUIET_DASK}):
         cluster = None
         if scheduler is None:
             cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
@@ -95,6 +114,7 @@ def run_campaign(episodes: list[CampaignEpisode], out_dir: str | Path, *,
             result.workers = sum(client.nthreads().values())
             result.setup_time_s = time.perf_counter() - start
             start = time.perf_counter()
+            before = _overhead_cpu(client)
             bar = _Progress(len(todo), progress)
             for rows in _results(client, tasks, csv_dir, max_tasks_per_worker):
                 write_part(out_dir, rows)
@@ -103,12 +123,27 @@ def run_campaign(episodes: list[CampaignEpisode], out_dir: str | Path, *,
                 result.cpu_time_s += sum(r.get("cpu_time_s") or 0.0 for r in rows)
                 bar.update(len(rows), result.failed)
             bar.close()
+            after = _overhead_cpu(client)
+            # A worker that joined meanwhile counts from its start (one that left is not known).
+            result.overhead_cpu_s = sum(cpu - before.get(who, 0.0) for who, cpu in after.items())
         finally:
             client.close()
             if cluster is not None:
                 cluster.close()
     result.wall_time_s = time.perf_counter() - start
     return result
+
+
+def _process_cpu() -> float:
+    """This process's CPU time (s), its threads' included, not its children's."""
+    times = os.times()
+    return times.user + times.system
+
+
+def _overhead_cpu(client) -> dict[str, float]:
+    """The CPU time (s) so far of each of the cluster's worker processes (an existing cluster's
+    too), by address, and of this process (under "")."""
+    return {**client.run(_process_cpu), "": _process_cpu()}
 
 
 _POOL = None  # per Dask worker process: the child process that runs the tasks

@@ -161,12 +161,16 @@ def plot_sweep(rows: list[dict], path: Path) -> Path | None:
     if len(names) == 2:
         fig, axes = plt.subplots(1, len(savings), figsize=(4.5 * len(savings), 3.8), squeeze=False)
         a, b = names
+        # One colour scale for every panel, centred on zero: green saves time, red costs it.
+        extent = max([100 * abs(v) for points in savings.values() for v in points.values()
+                      if np.isfinite(v)] or [1.0])
         for ax, (approach, points) in zip(axes[0], savings.items()):
             grid = np.full((len(fields[b]), len(fields[a])), np.nan)
             for point, value in points.items():
                 p = json.loads(point)
                 grid[fields[b].index(p[b]), fields[a].index(p[a])] = 100 * value
-            image = ax.imshow(grid, origin="lower", cmap="RdYlGn", aspect="auto")
+            image = ax.imshow(grid, origin="lower", cmap="RdYlGn", aspect="auto",
+                              vmin=-extent, vmax=extent)
             for (i, j), v in np.ndenumerate(grid):
                 ax.text(j, i, _fmt(v, ".0f"), ha="center", va="center", fontsize=8)
             ax.set_xticks(range(len(fields[a])), [_label(v) for v in fields[a]], fontsize=7)
@@ -229,7 +233,8 @@ def write_report(directory: str | Path, name: str = "") -> Path:
     lines = [f"# Campaign {name or directory.name}", "",
              f"{len(rows)} episodes in `{directory / 'episodes'}` ({len(failed)} failed), "
              f"{sum(r['simulated_time_s'] or 0 for r in rows):.0f} s simulated, "
-             f"{sum(r['wall_time_s'] or 0 for r in rows):.0f} s of worker time. Regenerate with "
+             f"{sum((r['wall_time_s'] or 0) + (r['replay_time_s'] or 0) for r in rows):.0f} s of "
+             f"worker time (loops and their truth replays). Regenerate with "
              f"`python sims/campaign.py --report_only --out {directory.parent} --name "
              f"{name or directory.name}`.", "", main_table(summary), "",
              "Cycle times of the episodes whose robot returned home (an adversarial episode ends "

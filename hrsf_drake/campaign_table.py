@@ -17,7 +17,7 @@ from pathlib import Path
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from hrsf_drake.judge import _COUNTS as JUDGE_COUNTS
+from hrsf_drake.judge import COUNTS as JUDGE_COUNTS
 from hrsf_drake.human_motion import PHASES
 
 EPISODES_DIR = "episodes"
@@ -29,8 +29,10 @@ SCHEMA = pa.schema(
      ("walking_speed_m_per_s", pa.float64()), ("sitting", pa.bool_()),
      ("scenario_text", pa.string()),
      ("cycle_time_s", pa.float64()), ("finished", pa.bool_()), ("returned_home", pa.bool_()),
+     # The loop's wall time, the truth blocks' replay after it (diagrams/truth_monitors.py; 0 where
+     # they ran in the loop) and the whole episode's CPU time (loop, replay, judge, row).
      ("simulated_time_s", pa.float64()), ("wall_time_s", pa.float64()),
-     ("cpu_time_s", pa.float64())]
+     ("replay_time_s", pa.float64()), ("cpu_time_s", pa.float64())]
     + [(f"judge_{name}", pa.int64()) for name in JUDGE_COUNTS]
     + [("judge_min_margin_m", pa.float64()), ("judge_min_margin_time_s", pa.float64()),
        ("judge_min_margin_region", pa.string()), ("judge_samples", pa.int64()),

@@ -89,9 +89,10 @@ class RegionJudgement:
     min_distance_m: float = math.inf
 
 
-_COUNTS = ("violations", "violation_samples", "rule_a_samples", "rule_b_samples",
-           "rule_c_samples", "rule_a_judged",
-           "contacts", "pfl_violations", "worker_caused_contacts", "skull_contacts")
+# The report's counts, summed over the regions (`JudgeReport.as_dict`; the campaign table's columns).
+COUNTS = ("violations", "violation_samples", "rule_a_samples", "rule_b_samples",
+          "rule_c_samples", "rule_a_judged",
+          "contacts", "pfl_violations", "worker_caused_contacts", "skull_contacts")
 
 
 @dataclasses.dataclass
@@ -126,7 +127,7 @@ class JudgeReport:
     def as_dict(self) -> dict:
         """Totals for summary.json (min_margin_m is None where no fast sample was judged)."""
         margin, time, region = self.worst()
-        result = {name: self.total(name) for name in _COUNTS}
+        result = {name: self.total(name) for name in COUNTS}
         result.update(min_margin_m=margin if math.isfinite(margin) else None,
                       min_margin_time_s=time if math.isfinite(margin) else None,
                       min_margin_region=region, samples=self.samples)

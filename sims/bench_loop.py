@@ -8,7 +8,8 @@ Prints, all measured in this one process (so that the ratios hold on a noisy mac
   the plant and controller, the workers and the loop's loggers; the ground-truth blocks beside it
   (SafetyMonitor, the judge's recorder) are replayed after the run from the loop's 5 ms log, as in
   a campaign (diagrams/truth_monitors.py): their time is printed apart, and the whole episode's
-  real-time factor with it; the same loop with those blocks inside it is timed too;
+  real-time factor with it; with `--truth_in_loop`, the same loop with those blocks inside it is
+  timed too;
 - the cost per call of the ProtectiveHull (cuboid and capsules), the SeparationMonitor and the
   VelocityLimiter, evaluated on fixed inputs with the caches invalidated each call.
 
@@ -118,6 +119,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="short runs")
     parser.add_argument("--method", default="oracle_body_part_segmentation",
                         help="safety approach in the loop (default: %(default)s)")
+    parser.add_argument("--truth_in_loop", "--truth-in-loop", action="store_true",
+                        help="also time the loop with the truth blocks inside it")
     args = parser.parse_args(argv)
     name = "quick" if args.quick else "default"
     # --quick times the first seconds of the quick scenario's cycle only.
@@ -131,8 +134,6 @@ def main(argv: list[str] | None = None) -> int:
         display.ensure_x_display()  # where a display is set or Xvfb can start
     parts = build_hrsf_screwing_diagram(setup, method, 0)
     run = simulate_screwing(setup, method, seed=0, parts=parts)
-    inside = simulate_screwing(setup, method, seed=0, parts=build_hrsf_screwing_diagram(
-        setup, method, 0, truth_in_loop=True))
     loop = run.realtime_factor
     episode = run.simulated_time / (run.wall_time + run.replay_wall_time)
     print(f"scenario {name!r}, method {args.method}")
@@ -144,8 +145,11 @@ def main(argv: list[str] | None = None) -> int:
           f"replayed after it in {run.replay_wall_time:.1f} s)")
     print(f"ratio loop / baseline: {loop / baseline:.3f}")
     print(f"real-time factor, whole episode (loop + replay of the truth blocks): {episode:6.2f}")
-    print(f"real-time factor, the loop with the truth blocks inside it: "
-          f"{inside.realtime_factor:6.2f} (ratio {inside.realtime_factor / baseline:.3f})")
+    if args.truth_in_loop:
+        inside = simulate_screwing(setup, method, seed=0, parts=build_hrsf_screwing_diagram(
+            setup, method, 0, truth_in_loop=True))
+        print(f"real-time factor, the loop with the truth blocks inside it: "
+              f"{inside.realtime_factor:6.2f} (ratio {inside.realtime_factor / baseline:.3f})")
     print("\ncost per call (median of 5 batches), and as a share of one 1 ms robot control step:")
     calls = 200 if args.quick else 2000
     for block, cost in block_costs(setup, calls).items():

@@ -254,6 +254,8 @@ def test_a_small_campaign_fills_the_table_and_records_failures(small_campaign):
     assert {r["worker"] for r in good} == {"scripted", "walk_at_tool"}
     assert all(r["simulated_time_s"] == pytest.approx(0.6, abs=0.01) for r in good)
     assert all(r["judge_samples"] > 0 and r["min_true_separation_m"] > 0 for r in good)
+    # Kinematic workers: the truth blocks replay after each loop, and the row says how long.
+    assert all(r["replay_time_s"] > 0 and r["cpu_time_s"] >= r["replay_time_s"] for r in good)
     scripted = [r for r in good if r["member"] == "scripted_worker"]
     assert scripted and all(r["stature_m"] == pytest.approx(1.8) for r in scripted)
     assert len({r["walking_speed_m_per_s"] for r in scripted}) > 1
@@ -357,3 +359,17 @@ def test_a_killed_child_process_fails_its_task_and_the_next_gets_a_fresh_one(tmp
         runner._POOL.shutdown()
         runner._POOL = None
     assert row["error"] is None and row["worker_pid"] != os.getpid()
+
+
+def test_the_quiet_dask_settings_are_dask_settings():
+    """A misspelt key would be ignored without a word: each must be one of Dask's own, with the
+    type of its default."""
+    import dask
+    import distributed  # noqa: F401 - loads distributed's defaults into dask.config
+
+    from hrsf_drake.diagrams.campaign_runner import QUIET_DASK
+
+    for key, value in QUIET_DASK.items():
+        default = dask.config.get(key)  # raises KeyError for an unknown key
+        assert type(default) is type(value), key
+
