@@ -254,8 +254,9 @@ def test_a_small_campaign_fills_the_table_and_records_failures(small_campaign):
     assert {r["worker"] for r in good} == {"scripted", "walk_at_tool"}
     assert all(r["simulated_time_s"] == pytest.approx(0.6, abs=0.01) for r in good)
     assert all(r["judge_samples"] > 0 and r["min_true_separation_m"] > 0 for r in good)
-    # Kinematic workers: the truth blocks replay after each loop, and the row says how long.
-    assert all(r["replay_time_s"] > 0 and r["cpu_time_s"] >= r["replay_time_s"] for r in good)
+    # Kinematic workers: the truth blocks replay after each loop, and the row says how long (wall
+    # time, which exceeds the CPU time where the machine is loaded: no comparison between them).
+    assert all(0 < r["replay_time_s"] < 60 and r["cpu_time_s"] > 0 for r in good)
     scripted = [r for r in good if r["member"] == "scripted_worker"]
     assert scripted and all(r["stature_m"] == pytest.approx(1.8) for r in scripted)
     assert len({r["walking_speed_m_per_s"] for r in scripted}) > 1
