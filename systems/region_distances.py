@@ -101,13 +101,15 @@ class RegionDistanceSearch:
         centers = poses[:, :, 3]
         sphere_gaps = (np.linalg.norm(centers[:n_h, None] - centers[None, n_h:], axis=2)
                        - self._sphere_radii).ravel()
-        start, direction = capsule_segments(poses, self._axes, self._half_lengths)
-        capsule_gaps = (segment_distances_from(start[:n_h], direction[:n_h], start[n_h:],
-                                               direction[n_h:]) - self._capsule_radii)
         near = sphere_gaps <= self._pair_distance
+        bound = sphere_gaps
+        if near.any():  # the capsules' tighter bound, for the pairs to be measured
+            start, direction = capsule_segments(poses, self._axes, self._half_lengths)
+            capsule_gaps = (segment_distances_from(start[:n_h], direction[:n_h], start[n_h:],
+                                                   direction[n_h:]) - self._capsule_radii)
+            bound = np.where(near, np.maximum(sphere_gaps, capsule_gaps.ravel()), sphere_gaps)
         # Near pairs by increasing bound within their region, then the far ones by their sphere
         # bound (one sort for all: region, far, bound).
-        bound = np.where(near, np.maximum(sphere_gaps, capsule_gaps.ravel()), sphere_gaps)
         order = np.lexsort((bound, ~near, self._pair_region))
         pairs = order.tolist()
         bounds = bound[order].tolist()
