@@ -29,10 +29,10 @@ from hrsf_drake.diagrams.campaign_episodes import episode_row, run_campaign_task
 
 # How often the scheduler of a LocalCluster reruns a task whose worker died.
 ALLOWED_FAILURES = 2
-# The Dask processes only wait while a task's child process runs its episodes: without their
-# statistical profiler (every 10 ms), GIL monitor (every 1 ms) and the frequent health and memory
-# checks they would take a tenth of a core each from the episodes (the scheduler's and the
-# workers' own CPU, measured with `ps`; see the closing note of the Campaigns issue).
+# The Dask processes only wait while a task's child process runs its episodes. With Dask's
+# statistical profiler (every 10 ms), GIL monitor (every 1 ms) and frequent health and memory
+# checks, an idle 2-worker LocalCluster took 4.5 % of a core per worker and 5.8 % in this process;
+# with these settings 0.4 % and 1.2 % (each run's summary prints what they used).
 QUIET_DASK = {"distributed.worker.profile.enabled": False,
               "distributed.admin.system-monitor.gil.enabled": False,
               "distributed.admin.system-monitor.interval": "2s",

@@ -170,16 +170,12 @@ class SeparationMonitor(LeafSystem):
 
     def terms(self, separation: np.ndarray) -> dict[str, np.ndarray]:
         """Each S_p term per slot, for the given separations (NaN counts as near)."""
-        near = self._near_slots(separation)
-        return {name: np.where(near, self._near[name], self._far[name]) for name in TERMS}
+        return {name: self._term(separation, name) for name in TERMS}
 
     def _term(self, separation: np.ndarray, name: str) -> np.ndarray:
-        """One entry of `terms`."""
-        return np.where(self._near_slots(separation), self._near[name], self._far[name])
-
-    @staticmethod
-    def _near_slots(separation: np.ndarray) -> np.ndarray:
-        return ~(separation >= iso13855.HAND_ARM_DISTANCE)
+        """One entry of `terms` (a port computes only its own)."""
+        near = ~(separation >= iso13855.HAND_ARM_DISTANCE)
+        return np.where(near, self._near[name], self._far[name])
 
     def _calc_separation(self, context, output: BasicVector):
         output.SetFromVector(self.separations(context))

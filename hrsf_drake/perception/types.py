@@ -20,6 +20,7 @@ import math
 import numpy as np
 
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.body_slots import slot_of
 
 # The paper's plausibility limits on depth (m): a point measured nearer or further is invalid.
 MIN_VALID_DEPTH = 0.5
@@ -90,8 +91,6 @@ class PerceptionOutput:
     def point_slots(self) -> tuple[np.ndarray, np.ndarray]:
         """The points' positions p_W (N, 3) and their slots (N,) (`body_slots.slot_of`),
         computed once per frame."""
-        from hrsf_drake.body_slots import slot_of
-
         positions = np.array([p.p_W for p in self.points], dtype=float).reshape(-1, 3)
         return positions, np.array([slot_of(p.region) for p in self.points], dtype=int)
 
