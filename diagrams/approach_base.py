@@ -70,6 +70,9 @@ class Approach:
     kind: SafetyKind | str
     # Whether its methods are in the study's default list (`approaches.DEFAULT_METHODS`).
     in_default_study: bool = False
+    # Whether a sensor of its renders the worker (a camera on the loop's SceneGraph): only then
+    # is the kinematic worker's geometry posed in that SceneGraph at every step.
+    renders_worker: bool = False
 
     def methods(self) -> tuple[SafetyMethod, ...]:
         """Every method (name, title) of this kind."""

@@ -178,6 +178,7 @@ class NetworkApproach(_CameraApproach):
 
     kind = SafetyKind.MODEL
     in_default_study = False  # slower: every frame is rendered and inferred
+    renders_worker = True
 
     def methods(self):
         return tuple(SafetyMethod(m.value, self.kind, m, title=f"{m.title} (network)")

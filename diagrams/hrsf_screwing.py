@@ -159,6 +159,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     scenario = setup.scenario
     safety = scenario.safety
     mutation = mutation or NO_MUTATION
+    approach = approach_of(method)
     builder = DiagramBuilder()
     robot = add_robot_plant(builder, scenario.robot, scenario.cell)
     scene_graph = robot.scene_graph
@@ -177,16 +178,20 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
         robot.plant.Finalize()
     else:
         # A kinematic worker in a plant of its own: seen by sensors and monitors, never touched.
+        # Its geometry is in the loop's SceneGraph only where something there looks at it (a
+        # camera, the truth blocks in the loop); else posing it would cost every robot step.
+        posed = approach.renders_worker or truth_in_loop
         human_plant = MultibodyPlant(0.0)
         human_plant.set_name("human_plant")
-        human_plant.RegisterAsSourceForSceneGraph(scene_graph)
-        humans = [add_mannequin(human_plant, scene_graph, model_name=worker_model_name(i),
-                                stature=setup.mannequin.stature)
+        if posed:
+            human_plant.RegisterAsSourceForSceneGraph(scene_graph)
+        humans = [add_mannequin(human_plant, scene_graph if posed else None,
+                                model_name=worker_model_name(i), stature=setup.mannequin.stature)
                   for i in range(len(setup.mannequin.instances))]
         human = humans[0]
         human_plant.Finalize()
         robot.plant.Finalize()
-        for h in humans:
+        for h in humans if posed else ():
             _keep_human_out_of_contact(scene_graph, human_plant, h, proximity=truth_in_loop)
     control = add_joint_controller(builder, robot, scenario.robot)
 
@@ -195,7 +200,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     if physical is None:
         workers = add_kinematic_workers(
             builder, setup=setup, human_plant=human_plant, instances=humans,
-            scene_graph=scene_graph, robot_state=robot.plant.get_state_output_port(
+            scene_graph=scene_graph if posed else None, robot_state=robot.plant.get_state_output_port(
                 robot.model.robot), seed=seed)
         human_motion = workers.systems[0]
         human_position = workers.position
@@ -231,7 +236,6 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     builder.Connect(split.get_output_port(0), hull.get_input_port())
 
     # The safety approach (diagrams/approaches.py): its blocks up to the speed cap.
-    approach = approach_of(method)
     added = approach.add(ApproachInputs(
         builder=builder, setup=setup, method=method, seed=seed, robot=robot, hull=hull,
         human_position=human_position, mutation=mutation, monitored_area=monitored_area))

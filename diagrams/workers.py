@@ -4,6 +4,7 @@ driven by a script (`HumanMotion`) or closed-loop (`ClosedLoopWorker`).
     HumanMotion / ClosedLoopWorker (per worker) ──▶ Multiplexer ──▶ position (sensors' input)
                                                            └──▶ MatrixGain (plant order)
                                                                  ──▶ MultibodyPositionToGeometryPose
+                                                                     (where a SceneGraph is given)
 
 With one worker the worker's `human_position` is the sensors' input and drives the geometry as
 before. The closed-loop worker reads the robot's true state; its `protective_distance` input (the
@@ -67,7 +68,7 @@ def _plant_order(plant, instances) -> np.ndarray:
 def add_kinematic_workers(builder: DiagramBuilder, *, setup, human_plant, instances,
                           scene_graph, robot_state: OutputPort, seed: int) -> Workers:
     """The workers of `setup.scenario.human` on the human plant's mannequin `instances` (one per
-    worker), posing their geometry in `scene_graph`."""
+    worker), posing their geometry in `scene_graph` (None: the human plant has no SceneGraph)."""
     scenario = setup.scenario
     human = scenario.human
     scripts = worker_scripts(human, seed, duration=scenario.simulation.max_time)
@@ -88,11 +89,8 @@ def add_kinematic_workers(builder: DiagramBuilder, *, setup, human_plant, instan
             system = builder.AddNamedSystem(name, HumanMotion(script, order,
                                                               period=human.sample_period))
         systems.append(system)
-    to_pose = builder.AddNamedSystem("human_geometry_pose",
-                                     MultibodyPositionToGeometryPose(human_plant))
     if len(systems) == 1:
         position = plant_position = systems[0].GetOutputPort("human_position")
-        builder.Connect(position, to_pose.get_input_port())
     else:
         sizes = [human_plant.num_positions(i) for i in instances]
         mux = builder.AddNamedSystem("human_positions", Multiplexer(sizes))
@@ -103,7 +101,10 @@ def add_kinematic_workers(builder: DiagramBuilder, *, setup, human_plant, instan
                                           MatrixGain(_plant_order(human_plant, instances)))
         builder.Connect(position, to_plant.get_input_port())
         plant_position = to_plant.get_output_port()
+    if scene_graph is not None:
+        to_pose = builder.AddNamedSystem("human_geometry_pose",
+                                         MultibodyPositionToGeometryPose(human_plant))
         builder.Connect(plant_position, to_pose.get_input_port())
-    builder.Connect(to_pose.get_output_port(),
-                    scene_graph.get_source_pose_port(human_plant.get_source_id()))
+        builder.Connect(to_pose.get_output_port(),
+                        scene_graph.get_source_pose_port(human_plant.get_source_id()))
     return Workers(systems, position, systems[0].GetOutputPort("phase"), sp_port, plant_position)

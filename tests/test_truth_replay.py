@@ -39,6 +39,22 @@ def test_replayed_truth_equals_the_truth_in_the_loop(name, worker, stature):
     assert replayed.judge.as_dict() == inside.judge.as_dict()
 
 
+def test_the_worker_is_posed_in_the_loops_scene_graph_only_where_it_is_looked_at():
+    setup = prepare_study(load_scenario(filename=SCENARIOS, scenario_name="quick"))
+    counts = {}
+    for name, truth_in_loop, posed in (("oracle_pose_estimation", False, False),
+                                       ("laser_scanner", False, False),
+                                       ("oracle_pose_estimation", True, True),
+                                       ("pose_estimation", False, True)):  # a camera renders it
+        parts = build_hrsf_screwing_diagram(setup, parse_method(name), 0,
+                                            truth_in_loop=truth_in_loop)
+        names = {system.get_name() for system in parts.diagram.GetSystems()}
+        assert parts.human_plant.geometry_source_is_registered() == posed, name
+        assert ("human_geometry_pose" in names) == posed, name
+        counts[posed] = parts.robot.scene_graph.model_inspector().num_geometries()
+    assert counts[True] > counts[False] + 10  # the mannequin's geometries
+
+
 def test_log_playback_holds_each_sample_until_the_next():
     playback = LogPlayback(2)
     context = playback.CreateDefaultContext()
