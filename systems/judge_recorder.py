@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import typing
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -18,8 +19,7 @@ N_REGIONS = len(REGIONS)
 SAMPLE_SIZE = 1 + 3 * N_REGIONS
 
 
-@dataclasses.dataclass(frozen=True)
-class _Tracked:
+class _Tracked(typing.NamedTuple):  # a NamedTuple: one is made per region and sample
     """A region's witness points of the last sample, body-fixed (in their geometry frames) and in
     world then, with the normal from the robot towards the region then."""
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import typing
 
 import numpy as np
 
@@ -21,8 +22,7 @@ REGIONS = tuple(BodyRegion)
 _ROUNDING = 1e-6
 
 
-@dataclasses.dataclass(frozen=True)
-class Witness:
+class Witness(typing.NamedTuple):  # a NamedTuple: one is made per region and sample
     """The closest pair of one region: the human geometry A and the robot geometry B, their closest
     points in the geometries' own frames (p_ACa, p_BCb), and the unit normal from B to A in world
     (nhat_BA_W: the direction in which the region lies as seen from the robot)."""

@@ -40,3 +40,26 @@ def test_capsule_hull_is_never_further_than_the_cuboid_hull(p):
         [0.1, 0.05])
     box = hull.cuboid_from_spheres(np.vstack([a, b]), np.concatenate([r, r]))
     assert hull.distance_to_cuboid([p], box)[0] <= hull.distance_to_capsules([p], a, b, r)[0] + 1e-12
+
+
+def test_point_speeds_bound_every_surface_point_and_match_the_numpy_formula():
+    from hrsf_drake.robot_geometry import RobotSpheres
+    rng = np.random.default_rng(0)
+    n, k = 4, 12
+    spheres = RobotSpheres(tuple(range(n)), tuple("abcd"), rng.integers(0, n, k),
+                           rng.normal(size=(k, 3)), rng.random(k))
+    for _ in range(20):
+        R = np.array([np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(n)])
+        p, w, v = (rng.normal(size=(n, 3)) for _ in range(3))
+        speeds = spheres.point_speeds(R, p, w, v)
+        # The written-out arithmetic is np.cross's and np.linalg.norm's, bit for bit.
+        r = np.einsum("kij,kj->ki", R[spheres.sphere_body], spheres.p_BC)
+        ww = w[spheres.sphere_body]
+        centre = v[spheres.sphere_body] + np.cross(ww, r)
+        np.testing.assert_array_equal(
+            speeds, np.linalg.norm(centre, axis=1) + np.linalg.norm(ww, axis=1) * spheres.radii)
+        # Every point of each sphere moves no faster than its bound.
+        u = rng.normal(size=(k, 3))
+        points = r + u / np.linalg.norm(u, axis=1, keepdims=True) * spheres.radii[:, None]
+        point_speed = np.linalg.norm(v[spheres.sphere_body] + np.cross(ww, points), axis=1)
+        assert np.all(point_speed <= speeds + 1e-12)
