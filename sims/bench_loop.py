@@ -1,9 +1,13 @@
 """Benchmark of the HRSF control loop: simulated seconds per wall-clock second, and per-call costs.
 
-Prints, all measured in this one process (so that the ratios hold on a noisy machine):
+Prints, all measured in this one process and interleaved (nominal, floor, loop; `--repeats` times,
+the medians of each and of the per-repeat ratios), so that the ratios hold on a noisy machine:
 - the real-time factor of the nominal Diagram (plant and controller on the fixed trajectory, no safety
   logic) as the baseline, and of the whole HRSF loop with the method of `--method` (default: oracle
-  body part segmentation; a plain method name runs the network and the camera), with their ratio.
+  body part segmentation; a plain method name runs the network and the camera), with their ratio;
+- the floor: the same screwing Diagram with the `no_safety` approach (a constant cap: the time
+  scaler, the worker, the robot's delayed state and the loggers, no safety logic), what any approach
+  costs at least;
   The loop is the safety logic at its real rates (camera frames, the PLC cycle, the time scaler),
   the plant and controller, the workers and the loop's loggers; the ground-truth blocks beside it
   (SafetyMonitor, the judge's recorder) are replayed after the run from the loop's 5 ms log, as in
@@ -13,7 +17,7 @@ Prints, all measured in this one process (so that the ratios hold on a noisy mac
 - the cost per call of the ProtectiveHull (cuboid and capsules), the SeparationMonitor and the
   VelocityLimiter, evaluated on fixed inputs with the caches invalidated each call.
 
-    python sims/bench_loop.py            # about a minute
+    python sims/bench_loop.py            # about two minutes
     python sims/bench_loop.py --quick    # a few seconds
 """
 
@@ -26,6 +30,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from pydrake.systems.analysis import Simulator
 
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.body_slots import NUM_SLOTS
@@ -47,6 +52,23 @@ SCENARIO_FILE = Path(__file__).resolve().parent / "scenarios.yaml"
 
 def nominal_realtime_factor(scenario: Scenario, setup, duration: float) -> float:
     return duration / simulate_nominal(scenario, setup.path, duration).wall_time
+
+
+def loop_realtime_factor(parts, setup, duration: float) -> float:
+    """The loop of a built screwing Diagram alone (no replay), over its first `duration` s."""
+    simulator = Simulator(parts.diagram, parts.new_context(0, setup.path.home))
+    simulator.Initialize()
+    start = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    return duration / (time.perf_counter() - start)
+
+
+def _median(values) -> float:
+    return float(np.median(values))
+
+
+def _runs(values) -> str:
+    return ", ".join(f"{v:.2f}" for v in values)
 
 
 def per_call(fn, calls: int) -> float:
@@ -121,29 +143,49 @@ def main(argv: list[str] | None = None) -> int:
                         help="safety approach in the loop (default: %(default)s)")
     parser.add_argument("--truth_in_loop", "--truth-in-loop", action="store_true",
                         help="also time the loop with the truth blocks inside it")
+    parser.add_argument("--repeats", type=int, default=None,
+                        help="interleaved repeats (default: 3, --quick: 1)")
     args = parser.parse_args(argv)
+    repeats = args.repeats or (1 if args.quick else 3)
+    if repeats < 1:
+        parser.error(f"--repeats must be >= 1, got {repeats}")
     name = "quick" if args.quick else "default"
     # --quick times the first seconds of the quick scenario's cycle only.
     scenario = load_scenario(filename=SCENARIO_FILE, scenario_name=name,
                              scenario_text="{simulation: {max_time: 4.0}}" if args.quick else "")
     setup = prepare_study(scenario)
     duration = 3.0 if args.quick else min(20.0, setup.path.nominal_duration)
-    baseline = nominal_realtime_factor(scenario, setup, duration)
     method = parse_method(args.method)
     if method.kind is SafetyKind.MODEL:  # its camera ("auto") renders with GL
         display.ensure_x_display()  # where a display is set or Xvfb can start
     parts = build_hrsf_screwing_diagram(setup, method, 0)
-    run = simulate_screwing(setup, method, seed=0, parts=parts)
-    loop = run.realtime_factor
-    episode = run.simulated_time / (run.wall_time + run.replay_wall_time)
-    print(f"scenario {name!r}, method {args.method}")
+    floor_parts = build_hrsf_screwing_diagram(setup, parse_method("no_safety"), 0)
+    baselines, floors, runs = [], [], []
+    for _ in range(repeats):
+        baselines.append(nominal_realtime_factor(scenario, setup, duration))
+        floors.append(loop_realtime_factor(floor_parts, setup, duration))
+        runs.append(simulate_screwing(setup, method, seed=0, parts=parts))
+    baseline = _median(baselines)
+    loops = [run.realtime_factor for run in runs]
+    loop = _median(loops)
+    run = runs[int(np.argsort(loops)[len(loops) // 2])]  # the median run
+    episode = _median([r.simulated_time / (r.wall_time + r.replay_wall_time) for r in runs])
+    print(f"scenario {name!r}, method {args.method}, {repeats} interleaved repeat(s): medians, "
+          f"each repeat's figure in brackets")
     if describe_network_inference(parts.systems):
         print(f"network and camera: {describe_network_inference(parts.systems)}")
-    print(f"real-time factor, nominal Diagram (plant + controller, baseline): {baseline:6.2f}")
-    print(f"real-time factor, whole HRSF loop ({method.title}): {loop:6.2f} "
+    print(f"real-time factor, nominal Diagram (plant + controller, baseline): {baseline:6.2f} "
+          f"[{_runs(baselines)}]")
+    print(f"real-time factor, the screwing Diagram without safety logic (no_safety: time scaler, "
+          f"worker, delayed robot state, loggers): {_median(floors):6.2f} [{_runs(floors)}]")
+    print(f"real-time factor, whole HRSF loop ({method.title}): {loop:6.2f} [{_runs(loops)}] "
           f"({run.simulated_time:.1f} s simulated in {run.wall_time:.1f} s; the truth blocks "
           f"replayed after it in {run.replay_wall_time:.1f} s)")
-    print(f"ratio loop / baseline: {loop / baseline:.3f}")
+    ratios = [r / b for r, b in zip(loops, baselines)]
+    floor_ratios = [f / b for f, b in zip(floors, baselines)]
+    print(f"ratio loop / baseline: {_median(ratios):.3f} [{_runs(ratios)}]")
+    print(f"ratio without safety logic / baseline: {_median(floor_ratios):.3f} "
+          f"[{_runs(floor_ratios)}]")
     print(f"real-time factor, whole episode (loop + replay of the truth blocks): {episode:6.2f}")
     if args.truth_in_loop:
         inside = simulate_screwing(setup, method, seed=0, parts=build_hrsf_screwing_diagram(

@@ -15,6 +15,8 @@ def test_bench_loop_quick_prints_ratios_and_costs():
     text = out.getvalue()
     ratio = float(re.search(r"ratio loop / baseline: ([0-9.]+)", text).group(1))
     assert 0 < ratio < 1  # the safety logic costs time; a ratio above 1 would be a broken baseline
+    floor = float(re.search(r"ratio without safety logic / baseline: ([0-9.]+)", text).group(1))
+    assert 0 < floor < 1  # the screwing Diagram has Python systems the nominal one has not
     inside = float(re.search(r"truth blocks inside it: +([0-9.]+)", text).group(1))
     episode = float(re.search(r"whole episode \(loop \+ replay of the truth blocks\): +([0-9.]+)",
                               text).group(1))
