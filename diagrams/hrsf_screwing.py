@@ -200,8 +200,8 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     if physical is None:
         workers = add_kinematic_workers(
             builder, setup=setup, human_plant=human_plant, instances=humans,
-            scene_graph=scene_graph if posed else None, robot_state=robot.plant.get_state_output_port(
-                robot.model.robot), seed=seed)
+            scene_graph=scene_graph if posed else None,
+            robot_state=robot.plant.get_state_output_port(robot.model.robot), seed=seed)
         human_motion = workers.systems[0]
         human_position = workers.position
     else:
