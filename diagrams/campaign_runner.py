@@ -147,6 +147,7 @@ def _overhead_cpu(client) -> dict[str, float]:
 
 
 _POOL = None  # per Dask worker process: the child process that runs the tasks
+_POOL_TASKS = 0  # the tasks that child has run
 
 
 def _task(episodes, csv_dir, max_tasks: int) -> list[dict]:
@@ -154,25 +155,35 @@ def _task(episodes, csv_dir, max_tasks: int) -> list[dict]:
     after `max_tasks` tasks: the Diagrams that pydrake never frees do not pile up), or in the worker
     itself where `max_tasks` is 0 or the worker may not have children (a daemonic worker: start
     workers with DASK_DISTRIBUTED__WORKER__DAEMON=False). A child that dies (killed, out of
-    memory) fails the task, which the scheduler retries."""
-    global _POOL
+    memory) fails the task, which the scheduler retries.
+
+    The child is replaced here, by shutting its pool down after its last task, not by the pool's
+    `max_tasks_per_child`: that respawns a child at once from the pool's own thread, which raced
+    with the Dask worker's exit at the end of a campaign ("OSError: handle is closed")."""
+    global _POOL, _POOL_TASKS
     if max_tasks <= 0:
         return run_campaign_task(episodes, csv_dir=csv_dir)
+    pool = _POOL
     try:
-        if _POOL is None:
+        if pool is None:
             try:
-                _POOL = ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn"),
-                                            max_tasks_per_child=max_tasks,
-                                            initializer=_exit_with_parent,
-                                            initargs=(os.getpid(),))
-                _POOL.submit(os.getpid).result()
+                pool = _POOL = ProcessPoolExecutor(
+                    max_workers=1, mp_context=get_context("spawn"),
+                    initializer=_exit_with_parent, initargs=(os.getpid(),))
+                _POOL_TASKS = 0
+                pool.submit(os.getpid).result()
             except AssertionError:  # "daemonic processes are not allowed to have children"
-                _POOL = None
+                _POOL = pool = None
                 return run_campaign_task(episodes, csv_dir=csv_dir)
-        return _POOL.submit(run_campaign_task, episodes, csv_dir=csv_dir).result()
+        return pool.submit(run_campaign_task, episodes, csv_dir=csv_dir).result()
     except BrokenProcessPool:
         _POOL = None  # the next task gets a fresh process
         raise
+    finally:
+        _POOL_TASKS += 1
+        if pool is not None and _POOL is pool and _POOL_TASKS >= max_tasks:
+            _POOL = None
+            pool.shutdown(wait=True)
 
 
 def _exit_with_parent(parent: int) -> None:

@@ -362,6 +362,28 @@ def test_a_killed_child_process_fails_its_task_and_the_next_gets_a_fresh_one(tmp
     assert row["error"] is None and row["worker_pid"] != os.getpid()
 
 
+def test_the_child_process_is_replaced_after_max_tasks_tasks(tmp_path):
+    """`_task` recycles its child itself (a pool shut down after its last task), so that no pool
+    thread respawns a child while the Dask worker exits."""
+    from hrsf_drake.diagrams import campaign_runner as runner
+
+    spec = _write(tmp_path)
+    (episode, *_) = [e for e in plan_episodes(load_campaign(spec, "small"), spec)
+                     if e.member == "scripted_worker" and e.approach == "no_safety"]
+    pids = []
+    try:
+        for _ in range(3):
+            (row,) = runner._task((episode,), None, 2)
+            pids.append(row["worker_pid"])
+            if len(pids) == 2:
+                assert runner._POOL is None  # shut down after its second task
+    finally:
+        if runner._POOL is not None:
+            runner._POOL.shutdown()
+            runner._POOL = None
+    assert pids[0] == pids[1] != pids[2]
+
+
 def test_the_quiet_dask_settings_are_dask_settings():
     """A misspelt key would be ignored without a word: each must be one of Dask's own, with the
     type of its default."""
