@@ -62,11 +62,16 @@ class RobotKinematics:
         return float(self._spheres.point_speeds(R, p, w, v).max())
 
 
+def path_grid(s_end: float, step: float) -> np.ndarray:
+    """A uniform grid over [0, s_end] no coarser than `step` (at least its two ends)."""
+    return np.linspace(0.0, s_end, max(2, int(np.ceil(s_end / step)) + 1))
+
+
 def path_speed_table(plant, kinematics: RobotKinematics, path,
                      step: float = 0.002) -> PathSpeedTable:
     """g(s) on a grid of `step` over [0, s_end] for a GeometricPath."""
     context = plant.CreateDefaultContext()
-    s_grid = np.linspace(0.0, path.s_end, max(2, int(np.ceil(path.s_end / step)) + 1))
+    s_grid = path_grid(path.s_end, step)
     g = np.empty_like(s_grid)
     for i, s in enumerate(s_grid):
         q, dq, _ = path.evaluate(s)
