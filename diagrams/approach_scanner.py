@@ -13,6 +13,7 @@ from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
 from hrsf_drake.scenario import Scenario
 from hrsf_drake.diagrams.approach_base import Approach, ApproachInputs, ApproachParts
 from hrsf_drake.diagrams.cell_coverage import scanner_area
+from hrsf_drake.diagrams.study_setup import scanner_hazard_radius
 from hrsf_drake.systems.laser_scanner import LaserScanner
 from hrsf_drake.timing import machine_stopping_time, sensor_timing
 
@@ -38,7 +39,7 @@ class LaserScannerApproach(Approach):
         geometry = cell_scanner_geometry(
             setup.robot_model, scan_angle=math.radians(config.scan_angle_deg),
             angular_resolution=math.radians(config.angular_resolution_deg),
-            max_range=config.max_range, hazard_radius=config.hazard_radius,
+            max_range=config.max_range, hazard_radius=scanner_hazard_radius(setup),
             field_distance=field_distance)
         scanner = builder.AddNamedSystem("laser_scanner", LaserScanner(
             geometry, setup.mannequin, scan_period=config.scan_period,

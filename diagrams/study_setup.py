@@ -11,6 +11,7 @@ from hrsf_drake.adversary import worker_count
 from hrsf_drake.cell_model import RobotModel, make_robot_model
 from hrsf_drake.mannequin import MannequinModel, make_mannequin_model
 from hrsf_drake.path_speed import PathSpeedTable, RobotKinematics, path_speed_table
+from hrsf_drake.restricted_space import RestrictedSpace, task_restricted_space
 from hrsf_drake.perception.methods import PAPER_PRESETS, MethodPreset, load_measured_presets
 from hrsf_drake.robot_geometry import RobotSpheres, robot_bounding_spheres
 from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
@@ -88,3 +89,23 @@ def method_preset(method: SafetyMethod, scenario: Scenario) -> MethodPreset:
                f"error x{perception.error_scale:g}")
 
 
+
+
+def task_space(setup: StudySetup) -> RestrictedSpace:
+    """The task's restricted space (`hrsf_drake.restricted_space`) of the setup's robot and path."""
+    plant = setup.robot_model.plant
+    base = plant.GetFrameByName("robot_base").CalcPoseInWorld(
+        plant.CreateDefaultContext()).translation()
+    return task_restricted_space(plant, RobotKinematics(plant, setup.spheres), setup.spheres,
+                                 setup.geometric_path, setup.speed_table, base)
+
+
+def scanner_hazard_radius(setup: StudySetup) -> float:
+    """The radius (m) about the base axis that the laser scanner's field grows by S: the configured
+    `scanner.hazard_radius`, else the cell's restricted space (declared, else the task's)."""
+    scenario = setup.scenario
+    if scenario.scanner.hazard_radius is not None:
+        return scenario.scanner.hazard_radius
+    if scenario.cell.restricted_space_radius is not None:
+        return scenario.cell.restricted_space_radius
+    return task_space(setup).radius

@@ -16,6 +16,7 @@ No `from __future__ import annotations` here: Drake's YAML loader needs real typ
 
 import dataclasses
 import math
+import typing
 
 from hrsf_drake.config_loading import require
 
@@ -85,8 +86,16 @@ class CellConfig:
     # Refuse a scenario whose worker can reach the S_p envelope unseen (hrsf_drake.coverage). False
     # runs it anyway (to show what the run-time logic does with a blind spot), with a warning.
     enforce_coverage: bool = True
+    # The robot's restricted space (ISO 10218-2): the radius (m) about its base axis to which a
+    # safety-rated workspace limit confines it. null: the task's own (`hrsf_drake.restricted_space`:
+    # the robot's spheres swept along the path, the tool included). The laser scanner sizes its
+    # field from it where `scanner.hazard_radius` is null.
+    restricted_space_radius: typing.Optional[float] = None
 
     def validate(self):
+        r = self.restricted_space_radius
+        require(r is None or (math.isfinite(r) and 0 < r <= 5), "restricted_space_radius",
+                f"must be null (the task's) or in (0, 5] m, got {r}")
         require(math.isfinite(self.grid_resolution) and 0.02 <= self.grid_resolution <= 0.5,
                 "grid_resolution", f"must be in [0.02, 0.5] m, got {self.grid_resolution}")
         e = self.grid_extent

@@ -106,8 +106,10 @@ class ScannerConfig:
     # Scan cycle (s) and total response time T_S (s): 60 ms basic response, two samples.
     scan_period: float = 0.03
     response_time: float = 0.06
-    # Radius (m) of the hazardous area on the floor around the robot's base axis (its reach).
-    hazard_radius: float = 1.2
+    # Radius (m) of the hazardous area on the floor around the robot's base axis: the robot's full
+    # reach by default; null: the cell's restricted space (`cell.restricted_space_radius`, by default
+    # the task's, `hrsf_drake.restricted_space`), as a safety-rated workspace limit allows.
+    hazard_radius: typing.Optional[float] = 1.2
 
     def validate(self):
         require(0 < self.angular_resolution_deg <= 5, "angular_resolution_deg",
@@ -120,5 +122,7 @@ class ScannerConfig:
                 f"must be in (0, 1] s, got {self.scan_period}")
         require(self.scan_period <= self.response_time <= 2, "response_time",
                 f"must be in [scan_period, 2] s, got {self.response_time}")
-        require(_finite_positive(self.hazard_radius), "hazard_radius",
-                f"must be > 0 m, got {self.hazard_radius}")
+        require(self.hazard_radius is None or (_finite_positive(self.hazard_radius)
+                                               and self.hazard_radius <= 5), "hazard_radius",
+                f"must be null (the cell's restricted space) or in (0, 5] m, "
+                f"got {self.hazard_radius}")

@@ -66,3 +66,62 @@ def test_bad_arguments_are_refused(setup):
     with pytest.raises(ValueError, match="base_W"):
         task_restricted_space(plant, kinematics, setup.spheres, setup.geometric_path,
                               setup.speed_table, [0.0, np.nan, 0.0])
+
+
+@pytest.mark.parametrize("text, radius", [
+    ("{scanner: {hazard_radius: null}, cell: {restricted_space_radius: 0.9}}", 0.9),
+    ("{}", 1.2)])  # the configured hazard radius (the robot's reach) wins
+def test_the_scanner_field_is_the_restricted_space_grown_by_s(text, radius):
+    from hrsf_drake.diagrams.approaches import parse_method
+    from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram
+
+    scenario = load_scenario(filename=ROOT / "sims" / "scenarios.yaml", scenario_name="quick",
+                             scenario_text=text)
+    setup = prepare_study(scenario)
+    geometry = build_hrsf_screwing_diagram(setup, parse_method("laser_scanner"), 0).systems[
+        "scanner_geometry"]
+    # By hand. ISO 13855 parallel approach with SICK's supplement: S = 1.6 m/s (T_M + T_S) + C + Z_G,
+    # C = max(0.85, 1.2 - 0.4 H); T_M = t_Adj + one control period + T_s.
+    safety, config = scenario.safety, scenario.scanner
+    plant = setup.robot_model.plant
+    X_WS = plant.GetFrameByName("laser_scanner").CalcPoseInWorld(plant.CreateDefaultContext())
+    height = X_WS.translation()[2]
+    t_m = safety.plc_delay + safety.control_period + setup.stopping_time
+    s = 1.6 * (t_m + config.response_time) + max(0.85, 1.2 - 0.4 * height) + 0.1
+    assert geometry.field_distance == pytest.approx(s, abs=1e-12)
+    # Each beam (origin o, unit direction u, horizontal) leaves the disc of radius R = r + S about
+    # the base axis c at t = b + sqrt(b^2 - |o - c|^2 + R^2), b = u . (c - o), capped at the range.
+    c = _base(plant)
+    o, u = geometry.origin_W, geometry.directions_W
+    oc = (c - o)[:2]
+    b = u[:, :2] @ oc
+    exit_ = b + np.sqrt(b ** 2 - oc @ oc + (radius + s) ** 2)
+    np.testing.assert_allclose(geometry.field, np.minimum(exit_, config.max_range), atol=1e-9)
+
+
+def test_a_field_sized_from_the_task_alone_leaves_a_blind_spot_and_is_refused():
+    """The task's own restricted space (0.73 m) as the hazard: the field grown by S leaves floor
+    cells inside the scanner's S_p envelope that it cannot see (behind the table's legs), and the
+    coverage check refuses to run it (what Paper item 1 must resolve)."""
+    from hrsf_drake.coverage import CoverageError
+    from hrsf_drake.diagrams.approaches import parse_method
+    from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram
+    from hrsf_drake.diagrams.study_setup import scanner_hazard_radius, task_space
+
+    setup = prepare_study(load_scenario(filename=ROOT / "sims" / "scenarios.yaml",
+                                        scenario_name="quick",
+                                        scenario_text="{scanner: {hazard_radius: null}}"))
+    assert scanner_hazard_radius(setup) == task_space(setup).radius == pytest.approx(0.730,
+                                                                                      abs=0.005)
+    with pytest.raises(CoverageError, match="laser_scanner.*without being seen by the laser"):
+        build_hrsf_screwing_diagram(setup, parse_method("laser_scanner"), 0)
+
+
+def test_bad_restricted_space_fields_are_refused():
+    from hrsf_drake.config_loading import ConfigError
+
+    for text, field in (("{cell: {restricted_space_radius: -1.0}}", "restricted_space_radius"),
+                        ("{scanner: {hazard_radius: 0.0}}", "hazard_radius")):
+        with pytest.raises(ConfigError, match=field):
+            load_scenario(filename=ROOT / "sims" / "scenarios.yaml", scenario_name="quick",
+                          scenario_text=text)
