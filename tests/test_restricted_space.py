@@ -101,7 +101,7 @@ def test_the_scanner_field_is_the_restricted_space_grown_by_s(text, radius):
 
 def test_a_field_sized_from_the_task_alone_leaves_a_blind_spot_and_is_refused():
     """The task's own restricted space (0.73 m) as the hazard: the field grown by S leaves floor
-    cells inside the scanner's S_p envelope that it cannot see (behind the table's legs), and the
+    cells at its edge inside the scanner's S_p envelope that it does not wholly see, and the
     coverage check refuses to run it (what Paper item 1 must resolve)."""
     from hrsf_drake.coverage import CoverageError
     from hrsf_drake.diagrams.approaches import parse_method
