@@ -23,7 +23,7 @@ from hrsf_drake.body_slots import NUM_SLOTS, SLOT_NAMES, WHOLE_BODY, region_of_s
 from hrsf_drake.hull import cuboid_from_spheres
 from hrsf_drake.keypoint_radius import keypoint_radii
 from hrsf_drake.mannequin import make_mannequin_model
-from hrsf_drake.path_speed import RobotKinematics
+from hrsf_drake.path_speed import RobotKinematics, sphere_centres_along
 from hrsf_drake.perception.error_model import (
     ErrorDistribution, paper_errors, recorded_errors, target_name)
 from hrsf_drake.perception.method_specs.base import TruthPoints
@@ -54,16 +54,13 @@ def _radii(stature: float) -> dict:
 def hull_boxes(setup) -> np.ndarray:
     """The protective cuboid at samples of the path (rows x_min, x_max, ..., z_max)."""
     plant = setup.robot_model.plant
-    kinematics = RobotKinematics(plant, setup.spheres)
-    context = plant.CreateDefaultContext()
     path = setup.geometric_path
-    boxes = []
-    for s in np.append(np.arange(0.0, path.s_end, _HULL_SAMPLE_STEP), path.s_end):
-        plant.SetPositions(context, setup.robot_model.model.robot, path.evaluate(s)[0])
-        R_WB, p_WB = kinematics.poses(context)
-        boxes.append(cuboid_from_spheres(setup.spheres.centers_W(R_WB, p_WB), setup.spheres.radii,
-                                         setup.scenario.safety.hull_margin))
-    return np.array(boxes)
+    s_values = np.append(np.arange(0.0, path.s_end, _HULL_SAMPLE_STEP), path.s_end)
+    return np.array([cuboid_from_spheres(centres, setup.spheres.radii,
+                                         setup.scenario.safety.hull_margin)
+                     for centres in sphere_centres_along(
+                         plant, RobotKinematics(plant, setup.spheres), setup.spheres, path,
+                         s_values)])
 
 
 @dataclasses.dataclass(frozen=True)

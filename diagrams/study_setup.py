@@ -8,7 +8,7 @@ import dataclasses
 from pydrake.math import RigidTransform
 
 from hrsf_drake.adversary import worker_count
-from hrsf_drake.cell_model import RobotModel, make_robot_model
+from hrsf_drake.cell_model import RobotModel, make_robot_model, robot_base_position
 from hrsf_drake.mannequin import MannequinModel, make_mannequin_model
 from hrsf_drake.path_speed import PathSpeedTable, RobotKinematics, path_speed_table
 from hrsf_drake.restricted_space import RestrictedSpace, task_restricted_space
@@ -88,16 +88,12 @@ def method_preset(method: SafetyMethod, scenario: Scenario) -> MethodPreset:
         source=f"{preset.source}, latency x{perception.latency_scale:g}, "
                f"error x{perception.error_scale:g}")
 
-
-
-
 def task_space(setup: StudySetup) -> RestrictedSpace:
     """The task's restricted space (`hrsf_drake.restricted_space`) of the setup's robot and path."""
     plant = setup.robot_model.plant
-    base = plant.GetFrameByName("robot_base").CalcPoseInWorld(
-        plant.CreateDefaultContext()).translation()
     return task_restricted_space(plant, RobotKinematics(plant, setup.spheres), setup.spheres,
-                                 setup.geometric_path, setup.speed_table, base)
+                                 setup.geometric_path, setup.speed_table,
+                                 robot_base_position(plant))
 
 
 def scanner_hazard_radius(setup: StudySetup) -> float:

@@ -132,3 +132,9 @@ def make_robot_model(cell_config: CellConfig | None = None,
     model = add_robot_and_cell(plant, cell_config, robot)
     plant.Finalize()
     return RobotModel(plant, scene_graph, model)
+
+
+def robot_base_position(plant) -> np.ndarray:
+    """p_W (3,) of the robot's base frame in a cell model's plant: a point of its base axis."""
+    return plant.GetFrameByName("robot_base").CalcPoseInWorld(
+        plant.CreateDefaultContext()).translation()

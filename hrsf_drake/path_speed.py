@@ -62,6 +62,16 @@ class RobotKinematics:
         return float(self._spheres.point_speeds(R, p, w, v).max())
 
 
+def sphere_centres_along(plant, kinematics: RobotKinematics, spheres: RobotSpheres, path,
+                         s_values):
+    """Yields the robot's sphere centres in W (K, 3) at each s of `s_values` on a GeometricPath
+    (the plant's positions are the robot's alone: the cell is welded)."""
+    context = plant.CreateDefaultContext()
+    for s in s_values:
+        plant.SetPositions(context, path.evaluate(s)[0])
+        yield spheres.centers_W(*kinematics.poses(context))
+
+
 def path_grid(s_end: float, step: float) -> np.ndarray:
     """A uniform grid over [0, s_end] no coarser than `step` (at least its two ends)."""
     return np.linspace(0.0, s_end, max(2, int(np.ceil(s_end / step)) + 1))

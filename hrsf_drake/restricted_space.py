@@ -19,7 +19,8 @@ import math
 
 import numpy as np
 
-from hrsf_drake.path_speed import PathSpeedTable, RobotKinematics, path_grid
+from hrsf_drake.path_speed import (
+    PathSpeedTable, RobotKinematics, path_grid, sphere_centres_along)
 from hrsf_drake.robot_geometry import RobotSpheres
 
 
@@ -45,14 +46,9 @@ def task_restricted_space(plant, kinematics: RobotKinematics, spheres: RobotSphe
     base_W = np.asarray(base_W, dtype=float)
     if base_W.shape != (3,) or not np.all(np.isfinite(base_W)):
         raise ValueError(f"base_W must be a finite 3-vector, got {base_W!r}")
-    context = plant.CreateDefaultContext()
     s_grid = path_grid(path.s_end, step)
     radius, z_min, z_max = 0.0, math.inf, -math.inf
-    for s in s_grid:
-        q, _, _ = path.evaluate(s)
-        plant.SetPositions(context, q)
-        R, p = kinematics.poses(context)
-        centres = spheres.centers_W(R, p)
+    for centres in sphere_centres_along(plant, kinematics, spheres, path, s_grid):
         horizontal = np.hypot(centres[:, 0] - base_W[0], centres[:, 1] - base_W[1])
         radius = max(radius, float(np.max(horizontal + spheres.radii)))
         z_min = min(z_min, float(np.min(centres[:, 2] - spheres.radii)))

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT
-from hrsf_drake.cell_model import TCP_FRAME
+from hrsf_drake.cell_model import TCP_FRAME, robot_base_position
 from hrsf_drake.diagrams.study_setup import prepare_study
 from hrsf_drake.path_speed import RobotKinematics
 from hrsf_drake.restricted_space import task_restricted_space
@@ -18,8 +18,7 @@ def setup():
 
 
 def _base(plant):
-    return plant.GetFrameByName("robot_base").CalcPoseInWorld(
-        plant.CreateDefaultContext()).translation()
+    return robot_base_position(plant)
 
 
 def _space(setup, step):
