@@ -87,7 +87,7 @@ def field(data, path: Path, *keys, kind=dict, prefix: str = ""):
 
 def load_paper_reference(path: str | Path) -> dict:
     """The paper's numbers (`sims/results/paper_reference.yaml`, yaml.safe_load), every section
-    present with its `source` (label and lines)."""
+    present with its `source` (label and lines) and every field the tables read."""
     path = Path(path)
     try:
         data = yaml.safe_load(path.read_text())
@@ -95,13 +95,42 @@ def load_paper_reference(path: str | Path) -> dict:
         raise MeasurementError(f"{path}: cannot read the paper's reference: {e.strerror}") from None
     except yaml.YAMLError as e:
         raise MeasurementError(f"{path}: not valid YAML: {e}") from None
-    for section in PAPER_SECTIONS:
-        if section == "appendix":
-            for name in field(data, path, section):
-                field(data, path, section, name, "source", "lines", kind=list)
-            continue
-        field(data, path, section, "source", "lines", kind=list)
+    sections = [(section,) for section in PAPER_SECTIONS if section != "appendix"]
+    sections += [("appendix", name) for name in field(data, path, "appendix")]
+    for keys in sections:
+        field(data, path, *keys, "source", "label", kind=str)
+        lines = field(data, path, *keys, "source", "lines", kind=list)
+        if len(lines) != 2 or not all(isinstance(n, int) for n in lines):
+            raise MeasurementError(f"{path}: {'.'.join(keys)}.source.lines: expected [first, last]")
+    for method in Method:
+        field(data, path, "sep_distance", "s_h_mm", method.value, kind=float)
+    for name, row in field(data, path, "cycle", "t_cycle_s").items():
+        for key, kind in (("title", str), ("mean", float), ("std", float)):
+            field(row, path, key, kind=kind, prefix=f"cycle.t_cycle_s.{name}.")
+    force = field(data, path, "force_determination")
+    for key in ("setup", "measured_points"):
+        field(force, path, key, kind=str, prefix="force_determination.")
+    for key in ("force_thresholds_n", "pressure_thresholds_n_per_cm2"):
+        for i, line in enumerate(field(force, path, key, kind=list, prefix="force_determination.")):
+            where = f"force_determination.{key}[{i}]."
+            field(line, path, "value", kind=float, prefix=where)
+            field(line, path, "colour", kind=str, prefix=where)
+            for region in field(line, path, "regions", kind=list, prefix=where):
+                _parse(path, where + "regions", BodyRegion.parse, region)
+    for name, spec in data["appendix"].items():
+        where = f"appendix.{name}."
+        field(spec, path, "caption", kind=str, prefix=where)
+        field(spec, path, "postures", kind=list, prefix=where)
+        for method in field(spec, path, "methods", kind=list, prefix=where):
+            _parse(path, where + "methods", Method.parse, method)
     return data
+
+
+def _parse(path: Path, where: str, parse, text):
+    try:
+        return parse(text)
+    except ValueError as e:
+        raise MeasurementError(f"{path}: {where}: {e}") from None
 
 
 def paper_source(section: dict) -> str:

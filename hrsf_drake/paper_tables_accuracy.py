@@ -30,7 +30,14 @@ def load_accuracy(path: Path) -> tuple[dict, Source]:
         for axis in AXES:
             field(report, path, method.value, "overall", f"d{axis}_bound", kind=float,
                   prefix="report.")
-        field(report, path, method.value, "by_category_distance_target", prefix="report.")
+        groups = field(report, path, method.value, "by_category_distance_target",
+                       prefix="report.")
+        for key, summary in groups.items():
+            where = f"report.{method.value}.by_category_distance_target"
+            if len(key.split(" | ")) != 3:
+                raise MeasurementError(f"{path}: {where}: key {key!r} is not "
+                                       "'posture | distance | target'")
+            field(summary, path, "n", kind=float, prefix=f"{where}.{key}.")
     frames_per_cell = data.get("frames_per_cell", "?")
     noise = data.get("camera", {}).get("depth_noise", {}).get("enabled")
     source = Source(
@@ -74,10 +81,7 @@ def _groups(report: dict, method: Method, posture: str) -> dict[str, list[tuple[
     """target -> [(distance band, summary)] of one method and posture, in the file's order."""
     groups: dict[str, list[tuple[str, dict]]] = {}
     for key, summary in report[method.value]["by_category_distance_target"].items():
-        parts = key.split(" | ")
-        if len(parts) != 3:
-            raise MeasurementError(f"report.{method.value}.by_category_distance_target: key "
-                                   f"{key!r} is not 'posture | distance | target'")
+        parts = key.split(" | ")  # checked by load_accuracy
         if parts[0] == posture:
             groups.setdefault(parts[2], []).append((parts[1], summary))
     return groups

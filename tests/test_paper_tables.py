@@ -66,9 +66,12 @@ def inputs(tmp_path):
 
 
 def _edit(path, change):
-    data = json.loads(path.read_text())
+    """Applies `change` to the data of a JSON or YAML file."""
+    load, dump = (yaml.safe_load, yaml.safe_dump) if path.suffix == ".yaml" else (json.loads,
+                                                                                  json.dumps)
+    data = load(path.read_text())
     change(data)
-    path.write_text(json.dumps(data))
+    path.write_text(dump(data))
 
 
 def _run(inputs, tmp_path, plots=False) -> str:
@@ -190,6 +193,9 @@ def test_the_committed_measurements_are_read(inputs, tmp_path):
     ("cycle", None),
     ("cycle", lambda d: d["methods"][0].pop("cycle_time_std_s")),
     ("paper", None),
+    ("paper", lambda d: d["cycle"]["t_cycle_s"]["no_safety"].pop("std")),
+    ("paper", lambda d: d["force_determination"]["force_thresholds_n"][0].update(regions=["tail"])),
+    ("paper", lambda d: d["appendix"]["dynamic_poses_body_related"]["source"].update(lines=[1])),
 ])
 def test_a_missing_or_malformed_file_fails_naming_it(inputs, tmp_path, capsys, name, breaking):
     if breaking is None:
