@@ -82,6 +82,11 @@ class Approach:
         """Adds the approach's blocks to `inputs.builder`."""
         raise NotImplementedError
 
+    def run_human(self, human):
+        """The worker (a HumanConfig) of this approach's runs, given the scenario's: the same one
+        for every approach but `human_absent`, whose runs have none (`enabled` false)."""
+        return human
+
     def monitored_area(self, setup: StudySetup, parts) -> object | None:
         """The floor cells its sensor monitors (`coverage.MonitoredArea`-like boolean grid of
         `cell_coverage`), or None for an approach without a sensor, which needs no coverage."""

@@ -2,10 +2,14 @@
 
 - `no_safety`: no additional safety system, so always the most restrictive speed;
 - `safety_off`: the safety logic switched off, the robot always at full speed (not a safety approach:
-  for contact studies, and to show what the monitors count).
+  for contact studies, and to show what the monitors count);
+- `human_absent`: full speed with no worker in the cell (`human.enabled: false` for its runs): the
+  physical limit of the cycle, what every approach's cycle time is a ratio to.
 """
 
 from __future__ import annotations
+
+import dataclasses
 
 from pydrake.systems.primitives import ConstantVectorSource
 
@@ -49,3 +53,18 @@ class SafetyOffApproach(_ConstantCap):
 
     def speed(self, inputs):
         return inputs.scenario.safety.full_speed
+
+
+class HumanAbsentApproach(_ConstantCap):
+    kind = SafetyKind.ABSENT
+    title = "Human Absent (physical limit)"
+    in_default_study = True
+
+    def speed(self, inputs):
+        if inputs.scenario.human.adversary is not None:
+            raise ValueError("human_absent runs without a worker: not with human.adversary "
+                             "(--worker)")
+        return inputs.scenario.safety.full_speed
+
+    def run_human(self, human):
+        return dataclasses.replace(human, enabled=False)

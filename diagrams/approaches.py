@@ -22,6 +22,7 @@ REGISTERED = (
     "hrsf_drake.diagrams.approach_scanner:LaserScannerApproach",
     "hrsf_drake.diagrams.approach_constant:NoSafetyApproach",
     "hrsf_drake.diagrams.approach_constant:SafetyOffApproach",
+    "hrsf_drake.diagrams.approach_constant:HumanAbsentApproach",
 )
 
 

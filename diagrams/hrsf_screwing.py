@@ -94,7 +94,7 @@ class HrsfScrewingDiagram:
         robot at `home`. `human` (a HumanConfig; by default the Diagram's own) gives the run a
         scripted worker of other parameters (walking speed, spots, timing) in the same Diagram; it
         must have the Diagram's adversary, worker kind and stature (they are built in)."""
-        human = self.scenario.human if human is None else human
+        human = self.approach.run_human(self.scenario.human if human is None else human)
         own = self.scenario.human
         for name in ("adversary", "physical", "stature"):
             if getattr(human, name, None) != getattr(own, name, None):
@@ -163,8 +163,6 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     builder = DiagramBuilder()
     robot = add_robot_plant(builder, scenario.robot, scenario.cell)
     scene_graph = robot.scene_graph
-    if not scenario.human.enabled:
-        raise ValueError("human.enabled: the HRSF screwing study needs the worker")
     physical = None
     if scenario.human.physical:
         # The compliant worker in the robot's own plant: contacts are simulated.

@@ -4,6 +4,7 @@ computed once, and each perception method's preset as the scenario scales it."""
 from __future__ import annotations
 
 import dataclasses
+import math
 
 from pydrake.math import RigidTransform
 
@@ -96,12 +97,24 @@ def task_space(setup: StudySetup) -> RestrictedSpace:
                                  robot_base_position(plant))
 
 
+def restricted_space_radius(setup: StudySetup) -> float:
+    """The cell's restricted space about the base axis (m): declared (`cell.restricted_space_radius`),
+    else the task's own (`task_space`)."""
+    declared = setup.scenario.cell.restricted_space_radius
+    return declared if declared is not None else task_space(setup).radius
+
+
+def field_contour_margin(setup: StudySetup) -> float:
+    """How far (m) a protective field drawn on the cell's floor grid reaches beyond the disc it is
+    drawn from: half a grid cell's diagonal, so that every cell whose centre is in the disc lies in
+    the field whole (what the coverage check asks of a cell a worker can stand in)."""
+    return setup.scenario.cell.grid_resolution / math.sqrt(2)
+
+
 def scanner_hazard_radius(setup: StudySetup) -> float:
     """The radius (m) about the base axis that the laser scanner's field grows by S: the configured
-    `scanner.hazard_radius`, else the cell's restricted space (declared, else the task's)."""
+    `scanner.hazard_radius`, else the cell's restricted space with the field's contour margin."""
     scenario = setup.scenario
     if scenario.scanner.hazard_radius is not None:
         return scenario.scanner.hazard_radius
-    if scenario.cell.restricted_space_radius is not None:
-        return scenario.cell.restricted_space_radius
-    return task_space(setup).radius
+    return restricted_space_radius(setup) + field_contour_margin(setup)

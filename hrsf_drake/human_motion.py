@@ -48,6 +48,10 @@ ARM_SWING = 0.3
 TURN_RATE = 2.5  # rad/s when turning in place
 # The longest script (s): the worker keeps working at the cooperation spot until then.
 DEFAULT_DURATION = 240.0
+# Where the worker of `human.enabled: false` stands for the whole run (world x, y in m): 30 m
+# behind the robot, outside every sensor's range and view and every S_p, so that the Diagram is
+# the same as with a worker and the cycle is the human-absent one.
+ABSENT_SPOT = (-30.0, 0.0)
 
 
 def stride(stature: float = REFERENCE_STATURE) -> float:
@@ -290,9 +294,21 @@ def with_seat(posture: dict[str, float], sitting: bool) -> dict[str, float]:
     return posture
 
 
+def _absent_script(config: HumanConfig, seed: int, duration: float) -> HumanScript:
+    builder = ScriptBuilder(*ABSENT_SPOT, 0.0, stature=config.stature)
+    builder.wait(duration)
+    times = np.arange(0.0, builder.t + 1e-9, config.sample_period)
+    return HumanScript(times=times, positions=builder.sample(times),
+                       phases=np.full(len(times), COEXISTENCE), collaboration_start=duration,
+                       cooperation_start=duration, sitting=False, seed=seed)
+
+
 def make_human_script(config: HumanConfig, seed: int, *,
                       duration: float = DEFAULT_DURATION) -> HumanScript:
-    """The worker's script for one run, drawn from `seed`."""
+    """The worker's script for one run, drawn from `seed` (with `config.enabled` false: standing
+    still at ABSENT_SPOT for `duration`)."""
+    if not config.enabled:
+        return _absent_script(config, seed, duration)
     rng = np.random.default_rng(seed)
     x0, y0 = jittered(rng, config.start, config.start_jitter)
     work_x, work_y = jittered(rng, config.work_spot, config.work_jitter)

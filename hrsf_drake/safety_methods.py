@@ -9,7 +9,9 @@ names and builders, is `diagrams/approaches.py`):
 - `laser_scanner`: a 2D safety laser scanner with an ISO 13855 protective field, not body-part aware;
 - `no_safety`: no additional safety system, so always the most restrictive speed;
 - `safety_off`: the safety logic switched off, the robot always at full speed (not a safety approach:
-  for contact studies, and to show what the safety monitor counts).
+  for contact studies, and to show what the safety monitor counts);
+- `human_absent`: the same Diagram without a worker in the cell, at full speed: the physical limit
+  every approach's cycle time is compared with.
 
 Plain Python: no Drake.
 """
@@ -28,6 +30,7 @@ class SafetyKind(enum.Enum):
     SCANNER = "laser_scanner"
     NONE = "no_safety"
     OFF = "safety_off"
+    ABSENT = "human_absent"
 
 
 @dataclasses.dataclass(frozen=True)

@@ -105,6 +105,8 @@ class HumanConfig:
     (m) of a uniform square around a nominal point.
     """
 
+    # False: no worker in the cell (the human-absent reference; hrsf_drake/human_motion.py parks
+    # the Diagram's worker at ABSENT_SPOT, out of every sensor and S_p, for the whole run).
     enabled: bool = True
     # The worker's body height (m, in [1.50, 1.95]): the 1.75 m mannequin scaled uniformly
     # (lengths x s, masses x s^3, s = stature / 1.75; hrsf_drake/mannequin_scaling.py), for every
@@ -148,6 +150,8 @@ class HumanConfig:
     adversary: typing.Optional[AdversaryConfig] = None
 
     def validate(self):
+        require(self.enabled or self.adversary is None, "enabled",
+                "false (no worker) cannot have an adversary (human.adversary)")
         require(math.isfinite(self.stature) and MIN_STATURE <= self.stature <= MAX_STATURE,
                 "stature", f"must be in [{MIN_STATURE}, {MAX_STATURE}] m, got {self.stature}")
         require(not (self.physical and self.adversary is not None and (

@@ -106,10 +106,13 @@ class ScannerConfig:
     # Scan cycle (s) and total response time T_S (s): 60 ms basic response, two samples.
     scan_period: float = 0.03
     response_time: float = 0.06
-    # Radius (m) of the hazardous area on the floor around the robot's base axis: the robot's full
-    # reach by default; null: the cell's restricted space (`cell.restricted_space_radius`, by default
-    # the task's, `hrsf_drake.restricted_space`), as a safety-rated workspace limit allows.
-    hazard_radius: typing.Optional[float] = 1.2
+    # Radius (m) of the hazardous area on the floor around the robot's base axis that the field is
+    # grown from by S. null (default): the cell's restricted space (`cell.restricted_space_radius`,
+    # by default the task's, `hrsf_drake.restricted_space`), as a safety-rated workspace limit
+    # allows, plus the field's contour margin on the cell's floor grid
+    # (`diagrams/study_setup.py: field_contour_margin`); a value: that radius (1.2: the iiwa's
+    # full reach, the baseline before the restricted space).
+    hazard_radius: typing.Optional[float] = None
 
     def validate(self):
         require(0 < self.angular_resolution_deg <= 5, "angular_resolution_deg",

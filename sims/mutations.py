@@ -36,7 +36,7 @@ from hrsf_drake.diagrams.adversarial_episodes import (
 from hrsf_drake.iso13855 import WALKING_SPEED
 from hrsf_drake.mutations import MUTATIONS, NO_MUTATION, swap_size
 from hrsf_drake.diagrams.approaches import DEFAULT_METHODS
-from hrsf_drake.safety_methods import ORACLE_PREFIX
+from hrsf_drake.safety_methods import ORACLE_PREFIX, SafetyKind
 
 SCENARIO_FILE = Path(__file__).resolve().parent / "scenarios.yaml"
 DEFAULT_OUT = Path("out") / "mutations"
@@ -44,6 +44,8 @@ DEFAULT_SEEDS = 20
 SEEDS_PER_TASK = 5
 QUICK_WORKERS = ("walk_at_tool", "hand_thrust", "lunge_hand_first")
 QUICK_APPROACHES = ("oracle_body_part_segmentation", "oracle_body_recognition", "laser_scanner")
+# Every default approach that has a worker to protect (human_absent has none: no defect shows).
+FULL_APPROACHES = tuple(m for m in DEFAULT_METHODS if m != SafetyKind.ABSENT.value)
 # Episodes on other named scenarios (scenario, worker: a member or SCRIPTED, its own scripted
 # worker) that join the library for the camera approaches only: the blind spot behind the robot,
 # which the coverage check refuses and the presence logic must hold (the laser scanner has no
@@ -258,7 +260,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--no_progress", "--no-progress", action="store_true")
     args = parser.parse_args(argv)
     seeds = list(range(args.seed, args.seed + (args.seeds or (1 if args.quick else DEFAULT_SEEDS))))
-    approaches = args.approaches or list(QUICK_APPROACHES if args.quick else DEFAULT_METHODS)
+    approaches = args.approaches or list(QUICK_APPROACHES if args.quick else FULL_APPROACHES)
     try:
         known = worker_names(args.workers_file)
     except (OSError, ValueError) as e:

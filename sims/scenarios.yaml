@@ -10,6 +10,28 @@ paper:
   safety:
     stopping_time: 0.0
 
+# The paper's experiment, calibrated (issue "Paper"): the path and the worker's timing chosen so that
+# the two baselines match the paper's Table "cycle" (no safety 35.08 s, laser scanner 26.98 s),
+# and the three phases of its Figure "best_results": full speed while the worker walks in, reduced
+# while the worker is at the engine block, faster again when the worker works elsewhere.
+# - the path: home close above the block (the robot's point speeds, which the cap bounds, are
+#   smaller there), approach points 5 cm above the screws, and a dwell of 3.27 s per screw, so that
+#   the whole cycle at the most restrictive speed (no safety) takes the paper's 35.08 s;
+# - the worker: at the block for 18.75 to 19.75 s, so that the laser scanner's cycle takes the
+#   paper's 26.98 s; then at a spot 3.6 m from the base, outside the scanner's field and every
+#   approach's S_p (the paper's cooperation phase, where the robot speeds up again).
+# The HRSF rows are then predictions with the paper's latencies, errors and speed table inside this
+# project's S_p (sims/screwing.py --scenario_name paper_cell --repetitions 10).
+paper_cell:
+  path:
+    home: [-0.3, 0.55, 0.3, -0.9, -0.2, 1.6, 0.0]
+    approach_height: 0.05
+    dwell: 3.27
+  human:
+    walking_speed: [1.1, 1.3]
+    collaboration_time: [18.75, 19.75]
+    cooperation_spot: [3.3, 1.5]
+
 # The ISO/TS 15066 formula speeds for the authored iiwa instead of the paper's measured table.
 iso_speeds:
   safety:

@@ -124,6 +124,13 @@ class StudyResult:
             return None
         return (ref.mean - summary.mean) / ref.mean
 
+    def ratio_to_absent(self, summary: MethodSummary) -> float | None:
+        """The mean cycle time over human_absent's (the physical limit), or None without it."""
+        ref = self.summary(SafetyKind.ABSENT.value)
+        if ref is None or not math.isfinite(ref.mean):
+            return None
+        return summary.mean / ref.mean
+
 
 class _Progress:
     """A one-line progress bar on stderr."""
@@ -248,6 +255,7 @@ def summary_json(result: StudyResult, setup) -> dict:
             "cycle_times_s": s.cycle_times.tolist(), "complete": s.complete,
             "reduction_vs_laser_scanner": result.reduction(s, SafetyKind.SCANNER.value),
             "reduction_vs_no_safety": result.reduction(s, SafetyKind.NONE.value),
+            "ratio_to_human_absent": result.ratio_to_absent(s),
             "safety_monitor": s.totals(),
             "judge": s.judge(),
             "timing_s": dataclasses.asdict(s.runs[0].timing),
@@ -277,7 +285,7 @@ def format_table(result: StudyResult, repetitions: int) -> str:
     lines = [f"Screwing cycle time, {repetitions} repetition(s) per method (scenario "
              f"{result.scenario_name!r})", ""]
     physical = result.summaries[0].contact_peaks() is not None
-    header = (f"{'Method':<42}{'t_cycle [s]':>17}{'vs laser':>10}{'vs none':>10}"
+    header = (f"{'Method':<42}{'t_cycle [s]':>17}{'vs laser':>10}{'vs none':>10}{'/ absent':>9}"
               f"{'S_p [m]':>9}{'t_lat [ms]':>11}{'judge':>12}{'violations':>12}"
               f"{'contacts (unsafe)':>19}"
               + (f"{'peak F [N] (region)':>26}" if physical else ""))
@@ -293,6 +301,7 @@ def format_table(result: StudyResult, repetitions: int) -> str:
             f"{s.method.title:<42}{cycle:>17}"
             f"{pct(result.reduction(s, SafetyKind.SCANNER.value)):>10}"
             f"{pct(result.reduction(s, SafetyKind.NONE.value)):>10}"
+            f"{_ratio(result.ratio_to_absent(s)):>9}"
             f"{(f'{s_p:.2f}' if s_p is not None else '—'):>9}"
             f"{1000 * s.runs[0].timing.reaction_latency:>11.0f}"
             f"{judge['violations']:>5} / {judge['violation_samples']:<4}"
@@ -300,14 +309,19 @@ def format_table(result: StudyResult, repetitions: int) -> str:
             f"{totals['contacts']:>12} ({totals['unsafe_contacts']})"
             + (_peak_text(s.contact_peaks()) if physical else ""))
     lines += ["", "vs laser / vs none: cycle-time reduction against the laser scanner and against no "
-              "additional safety system.", "judge: the approach-independent judge's violation "
-              "intervals / violating samples, summed over the runs (hrsf_drake/judge.py).",
+              "additional safety system; / absent: the cycle time over human_absent's (no worker "
+              "in the cell, full speed: the physical limit).",
+              "judge: the approach-independent judge's violation intervals / violating samples, summed over the runs (hrsf_drake/judge.py).",
               "violations and contacts: the ground-truth safety "
               "monitor's counts, summed over the runs (unsafe: contact faster than z_dot_max)."]
     if physical:
         lines.append("peak F: the ContactMonitor's largest contact force on the worker (its region); "
                      "* marks a force or pressure above the region's quasi-static Table A.2 limit.")
     return "\n".join(lines)
+
+
+def _ratio(value: float | None) -> str:
+    return f"{value:.2f}" if value is not None and math.isfinite(value) else "—"
 
 
 def _peak_text(peaks: dict[str, dict]) -> str:

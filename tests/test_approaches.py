@@ -17,9 +17,9 @@ def test_every_name_is_unique_and_parses_to_its_own_approach():
         assert approaches.approach_of(method).kind == method.kind
 
 
-def test_the_default_study_is_the_oracles_then_the_scanner_then_no_safety():
+def test_the_default_study_is_the_oracles_then_the_scanner_no_safety_and_the_physical_limit():
     assert approaches.DEFAULT_METHODS == tuple(
-        [f"oracle_{m.value}" for m in Method] + ["laser_scanner", "no_safety"])
+        [f"oracle_{m.value}" for m in Method] + ["laser_scanner", "no_safety", "human_absent"])
     assert approaches.MODEL_METHODS == tuple(m.value for m in Method)
     assert approaches.all_method_names()[-1] == SafetyKind.OFF.value
 
@@ -43,6 +43,6 @@ def test_only_sensor_approaches_declare_more_than_t_adj():
     t_adj = scenario.safety.plc_delay
     sensing = {name: approaches.approach_of(approaches.parse_method(name)).declared_sensing(
         approaches.parse_method(name), scenario) for name in approaches.all_method_names()}
-    assert sensing["no_safety"] == sensing["safety_off"] == t_adj
+    assert sensing["no_safety"] == sensing["safety_off"] == sensing["human_absent"] == t_adj
     assert sensing["laser_scanner"] == pytest.approx(scenario.scanner.response_time + t_adj)
     assert all(sensing[f"oracle_{m.value}"] > t_adj for m in Method)

@@ -52,8 +52,8 @@ def test_the_restricted_space_holds_the_swept_spheres_and_the_tool(setup):
     fine = _space(setup, 0.002)
     assert fine.sampling_margin < coarse.sampling_margin
     assert fine.radius <= coarse.radius + 1e-9
-    # The task's reach is well inside the robot's full reach (the scanner's old hazard radius).
-    assert 0.5 < fine.radius < setup.scenario.scanner.hazard_radius
+    # The task's reach is well inside the iiwa's full reach (the scanner's old hazard radius).
+    assert 0.5 < fine.radius < 1.2
 
 
 def test_bad_arguments_are_refused(setup):
@@ -68,8 +68,10 @@ def test_bad_arguments_are_refused(setup):
 
 
 @pytest.mark.parametrize("text, radius", [
-    ("{scanner: {hazard_radius: null}, cell: {restricted_space_radius: 0.9}}", 0.9),
-    ("{}", 1.2)])  # the configured hazard radius (the robot's reach) wins
+    # declared restricted space, plus half a 0.1 m floor cell's diagonal (the contour margin)
+    ("{cell: {restricted_space_radius: 0.9}}", 0.9 + 0.05 * np.sqrt(2)),
+    ("{cell: {restricted_space_radius: 0.9, grid_resolution: 0.2}}", 0.9 + 0.1 * np.sqrt(2)),
+    ("{scanner: {hazard_radius: 1.2}}", 1.2)])  # a configured hazard radius wins, as it is
 def test_the_scanner_field_is_the_restricted_space_grown_by_s(text, radius):
     from hrsf_drake.diagrams.approaches import parse_method
     from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram
@@ -98,22 +100,27 @@ def test_the_scanner_field_is_the_restricted_space_grown_by_s(text, radius):
     np.testing.assert_allclose(geometry.field, np.minimum(exit_, config.max_range), atol=1e-9)
 
 
-def test_a_field_sized_from_the_task_alone_leaves_a_blind_spot_and_is_refused():
-    """The task's own restricted space (0.73 m) as the hazard: the field grown by S leaves floor
-    cells at its edge inside the scanner's S_p envelope that it does not wholly see, and the
-    coverage check refuses to run it (what Paper item 1 must resolve)."""
+def test_the_default_field_comes_from_the_task_and_only_its_contour_margin_lets_it_see_all():
+    """By default the field is the task's own restricted space (0.73 m) grown by S and by the
+    contour margin, and the coverage check passes. Without the margin (the same radius declared as
+    the hazard radius) the field leaves floor cells at its edge, inside the scanner's S_p envelope,
+    that it does not wholly see, and the coverage check refuses it."""
     from hrsf_drake.coverage import CoverageError
     from hrsf_drake.diagrams.approaches import parse_method
     from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram
-    from hrsf_drake.diagrams.study_setup import scanner_hazard_radius, task_space
+    from hrsf_drake.diagrams.study_setup import (
+        field_contour_margin, scanner_hazard_radius, task_space)
 
-    setup = prepare_study(load_scenario(filename=ROOT / "sims" / "scenarios.yaml",
-                                        scenario_name="quick",
-                                        scenario_text="{scanner: {hazard_radius: null}}"))
-    assert scanner_hazard_radius(setup) == task_space(setup).radius == pytest.approx(0.730,
-                                                                                      abs=0.005)
+    scenarios = ROOT / "sims" / "scenarios.yaml"
+    setup = prepare_study(load_scenario(filename=scenarios, scenario_name="quick"))
+    task = task_space(setup).radius
+    assert task == pytest.approx(0.730, abs=0.005)
+    assert scanner_hazard_radius(setup) == task + field_contour_margin(setup)
+    build_hrsf_screwing_diagram(setup, parse_method("laser_scanner"), 0)  # coverage passes
+    bare = prepare_study(load_scenario(filename=scenarios, scenario_name="quick",
+                                       scenario_text=f"{{scanner: {{hazard_radius: {task!r}}}}}"))
     with pytest.raises(CoverageError, match="laser_scanner.*without being seen by the laser"):
-        build_hrsf_screwing_diagram(setup, parse_method("laser_scanner"), 0)
+        build_hrsf_screwing_diagram(bare, parse_method("laser_scanner"), 0)
 
 
 def test_bad_restricted_space_fields_are_refused():

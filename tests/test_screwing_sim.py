@@ -36,7 +36,8 @@ def test_quick_run_prints_the_cycle_table(quick_run):
     code, text, _ = quick_run
     assert code == 0, text
     for title in ("Human Body Recognition", "Human Body Segmentation", "Human Pose Estimation",
-                  "Human Body Part Segmentation", "Laser Scanner", "No Additional Safety System"):
+                  "Human Body Part Segmentation", "Laser Scanner", "No Additional Safety System",
+                  "Human Absent (physical limit)"):
         assert title in text
     assert "vs laser" in text and "violations" in text
     assert "judge" in text and "0 / 0" in text
@@ -47,8 +48,15 @@ def test_quick_run_writes_summary_csvs_plots_and_the_diagram(quick_run):
     summary = json.loads((out / "summary.json").read_text())
     assert [m["method"] for m in summary["methods"]] == list(DEFAULT_METHODS)
     times = {m["method"]: m["cycle_time_mean_s"] for m in summary["methods"]}
-    # No safety system runs the whole path at the most restrictive speed: the slowest.
+    # No safety system runs the whole path at the most restrictive speed: the slowest; without a
+    # worker the robot runs at full speed: the physical limit, the nominal path's time (and the
+    # time scaler's ramp from rest, the controller's lag: 0.1 s in 2.9 s).
     assert times["no_safety"] == max(times.values())
+    assert times["human_absent"] == min(times.values())
+    assert times["human_absent"] == pytest.approx(summary["nominal_path_duration_s"], rel=0.05)
+    ratios = {m["method"]: m["ratio_to_human_absent"] for m in summary["methods"]}
+    assert ratios["human_absent"] == 1.0
+    assert ratios["no_safety"] == pytest.approx(times["no_safety"] / times["human_absent"])
     for method in summary["methods"]:
         assert method["complete"]
         assert method["safety_monitor"]["violations"] == 0
@@ -62,7 +70,11 @@ def test_quick_run_writes_summary_csvs_plots_and_the_diagram(quick_run):
             rows = list(csv.DictReader(f))
         assert list(rows[0])[:len(PAPER_COLUMNS)] == PAPER_COLUMNS
         assert {"speed_cap", "limiting_region", "phase"} <= set(rows[0])
-        assert {r["phase"] for r in rows} >= {"coexistence", "collaboration"}
+        if method["method"] == "human_absent":  # nobody enters: never closer than 28 m
+            assert {r["phase"] for r in rows} == {"coexistence"}
+            assert min(float(r["true_separation"]) for r in rows) > 28.0
+        else:
+            assert {r["phase"] for r in rows} >= {"coexistence", "collaboration"}
         assert (out / "plots" / f"{method['method']}.png").stat().st_size > 10_000
     assert (out / "diagram.dot").read_text().startswith("digraph")
     if shutil.which("dot"):
