@@ -41,6 +41,8 @@ class ApproachInputs:
     human_position: OutputPort  # the worker's true joint positions (what sensors look at)
     mutation: Mutation
     monitored_area: MonitoredArea | None  # the presence tracker's zone (None: the default)
+    # The time scaler's [s, s_dot, waypoint, dwelling]: where the robot is on its path.
+    path_state: OutputPort | None = None
 
     @property
     def scenario(self) -> Scenario:

@@ -25,7 +25,7 @@ from hrsf_drake.diagrams.camera import add_camera
 from hrsf_drake.diagrams.cell_coverage import camera_area, camera_presence_area
 from hrsf_drake.diagrams.perception import add_perception
 from hrsf_drake.diagrams.robot_station import RobotPlant
-from hrsf_drake.diagrams.ssm_terms import error_distribution, ssm_terms
+from hrsf_drake.diagrams.ssm_terms import error_distribution, path_cuboids, ssm_terms
 from hrsf_drake.diagrams.study_setup import method_preset
 from hrsf_drake.systems.oracle_perception import CameraView, OracleErrorModel, OraclePerception
 from hrsf_drake.systems.presence_tracker import PresenceTracker
@@ -117,7 +117,10 @@ def add_hrsf_chain(inputs: ApproachInputs, perception, sensing: float,
     if not mutation.no_person_clear:
         body_points = tracker.GetOutputPort("body_points")
     monitor = builder.AddNamedSystem("separation_monitor", SeparationMonitor(
-        ssm_parameters, hull_type=safety.hull, term_factors=mutation.factors))
+        ssm_parameters, hull_type=safety.hull, term_factors=mutation.factors,
+        directed=path_cuboids(setup) if safety.directed_speeds else None))
+    if safety.directed_speeds:
+        builder.Connect(inputs.path_state, monitor.GetInputPort("path_state"))
     builder.Connect(body_points, monitor.GetInputPort("body_points"))
     builder.Connect(hull.GetOutputPort("hull"), monitor.GetInputPort("hull"))
     builder.Connect(hull.GetOutputPort("capsules"), monitor.GetInputPort("capsules"))

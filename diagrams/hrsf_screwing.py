@@ -236,7 +236,8 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
     # The safety approach (diagrams/approaches.py): its blocks up to the speed cap.
     added = approach.add(ApproachInputs(
         builder=builder, setup=setup, method=method, seed=seed, robot=robot, hull=hull,
-        human_position=human_position, mutation=mutation, monitored_area=monitored_area))
+        human_position=human_position, mutation=mutation, monitored_area=monitored_area,
+        path_state=scaler.GetOutputPort("path_state")))
     systems: dict[str, object] = {"hull": hull, **added.systems}
     logs: dict[str, VectorLogSink] = dict(added.logs)
     log_period = scenario.simulation.log_period

@@ -23,7 +23,8 @@ from hrsf_drake.body_slots import NUM_SLOTS, SLOT_NAMES, WHOLE_BODY, region_of_s
 from hrsf_drake.hull import cuboid_from_spheres
 from hrsf_drake.keypoint_radius import keypoint_radii
 from hrsf_drake.mannequin import make_mannequin_model
-from hrsf_drake.path_speed import RobotKinematics, sphere_centres_along
+from hrsf_drake.directed_reach import PathCuboids
+from hrsf_drake.path_speed import RobotKinematics, path_grid, sphere_centres_along
 from hrsf_drake.perception.error_model import (
     ErrorDistribution, paper_errors, recorded_errors, target_name)
 from hrsf_drake.perception.method_specs.base import TruthPoints
@@ -51,16 +52,35 @@ def _radii(stature: float) -> dict:
     return keypoint_radii(make_mannequin_model(stature=stature))
 
 
-def hull_boxes(setup) -> np.ndarray:
-    """The protective cuboid at samples of the path (rows x_min, x_max, ..., z_max)."""
+def hull_boxes(setup, s_values=None) -> np.ndarray:
+    """The protective cuboid at samples of the path (rows x_min, x_max, ..., z_max): at `s_values`,
+    by default every 0.05 s of the path's timing and its end."""
     plant = setup.robot_model.plant
     path = setup.geometric_path
-    s_values = np.append(np.arange(0.0, path.s_end, _HULL_SAMPLE_STEP), path.s_end)
+    if s_values is None:
+        s_values = np.append(np.arange(0.0, path.s_end, _HULL_SAMPLE_STEP), path.s_end)
     return np.array([cuboid_from_spheres(centres, setup.spheres.radii,
                                          setup.scenario.safety.hull_margin)
                      for centres in sphere_centres_along(
                          plant, RobotKinematics(plant, setup.spheres), setup.spheres, path,
                          s_values)])
+
+
+# Grid step (s of the path's timing) of the path's cuboids for directed S_r and S_s.
+DIRECTED_GRID_STEP = 0.005
+
+
+def path_cuboids(setup) -> PathCuboids:
+    """The protective cuboid along the path for directed S_r and S_s (`hrsf_drake.directed_reach`):
+    on a grid of DIRECTED_GRID_STEP, with the sampling margin max g(s) times the step (cached on
+    `setup`)."""
+    cached = getattr(setup, "_path_cuboids", None)
+    if cached is None:
+        s_values = path_grid(setup.geometric_path.s_end, DIRECTED_GRID_STEP)
+        cached = setup._path_cuboids = PathCuboids.from_boxes(
+            s_values, hull_boxes(setup, s_values),
+            float(np.max(setup.speed_table.g)) * float(s_values[1] - s_values[0]))
+    return cached
 
 
 @dataclasses.dataclass(frozen=True)

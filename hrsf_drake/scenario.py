@@ -232,6 +232,10 @@ class SafetyConfig:
     # "cuboid" (the paper's hull P_q^R) or "capsules" (per-link, tighter).
     hull: str = "cuboid"
     hull_margin: float = 0.0
+    # S_r and S_s from the robot's travel towards each body point (ISO/TS 15066's directed speed;
+    # hrsf_drake/directed_reach.py), bounded from its path, instead of its largest point speed in
+    # every direction. The cuboid hull only.
+    directed_speeds: bool = False
     # With a physical worker: the robot's own collision stop on external joint torque (N m), as
     # the paper configured its iiwa (20 Nm in any joint); the robot then reacts as
     # `collision_reaction` says (hrsf_drake/collision_stop.py: rigid hold, compliant hold, retract).
@@ -268,6 +272,8 @@ class SafetyConfig:
             f"must be null (derived) or in [-5, 5] m, got {self.presence_exit_margin}")
         require(self.hull in ("cuboid", "capsules"), "hull",
                 f"must be 'cuboid' or 'capsules', got {self.hull!r}")
+        require(not self.directed_speeds or self.hull == "cuboid", "directed_speeds",
+                "needs the cuboid hull (safety.hull: cuboid)")
         from hrsf_drake.speed_presets import PRESET_NAMES
         require(self.speed_preset in PRESET_NAMES or self.speed_preset.endswith(".json"),
                 "speed_preset", f"must be one of {PRESET_NAMES} or a .json file, got "

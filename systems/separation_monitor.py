@@ -12,6 +12,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from hrsf_drake import hull as hull_math
 from hrsf_drake import iso13855, ssm
 from hrsf_drake.body_slots import NUM_SLOTS
+from hrsf_drake.directed_reach import PathCuboids, closest_directions
 
 # The term ports' names and S_p.
 TERMS = ssm.TERM_NAMES + ("s_p",)
@@ -101,15 +102,29 @@ class SeparationMonitor(LeafSystem):
       (through T_s), S_s and Z_d are the slot's own (its region's z_dot_max and error).
     - ``violation``: 1 where separation < S_p or is NaN, else 0.
     - ``min_separation`` (1): the smallest separation (NaN for an untrusted frame, +inf with nobody).
+
+    With `directed` (the path's cuboids, `hrsf_drake.directed_reach`; cuboid hull only) S_r and S_s
+    are each point's own: the robot's travel towards it within its reaction (`robot_latency`) and
+    within its reaction and braking (+ T_s), bounded from the path from ``path_state``'s s on (the
+    time scaler's [s, s_dot, ...]), and never more than the undirected terms. A slot's separation
+    and terms are then those of its point with the least margin d - S_p (not always the nearest).
     """
 
     def __init__(self, parameters: SsmParameters, *, hull_type: str = "cuboid",
-                 term_factors: dict[str, float] | None = None):
+                 term_factors: dict[str, float] | None = None,
+                 directed: PathCuboids | None = None):
         super().__init__()
         if hull_type not in ("cuboid", "capsules"):
             raise ValueError(f"hull_type must be 'cuboid' or 'capsules', got {hull_type!r}")
+        if directed is not None and hull_type != "cuboid":
+            raise ValueError("directed S_r and S_s need the cuboid hull")
         self._parameters = parameters
         self._hull_type = hull_type
+        self._directed = directed
+        # Per slot, the reaction and the reaction plus braking (s) of the directed travel.
+        self._windows = np.array([[parameters.robot_latency,
+                                   parameters.robot_latency + parameters.stopping_time[i]]
+                                  for i in range(NUM_SLOTS)])
         # Per slot, S_h takes one of two values (hand/arm speed within 0.5 m, walking speed beyond).
         self._near = {name: np.array([getattr(parameters.slot_terms(0.0, i), name)
                                       for i in range(NUM_SLOTS)]) for name in TERMS}
@@ -127,12 +142,17 @@ class SeparationMonitor(LeafSystem):
         self._hull_port = self.DeclareVectorInputPort("hull", hull_math.CUBOID_SIZE)
         self._capsules_port = self.DeclareAbstractInputPort("capsules", AbstractValue.Make(None))
         used = self._hull_port if hull_type == "cuboid" else self._capsules_port
+        tickets = {self._points_port.ticket(), used.ticket()}
+        if directed is not None:
+            self._path_port = self.DeclareVectorInputPort("path_state", 4)
+            tickets.add(self._path_port.ticket())
+        # Per slot: [separation, S_r, S_s] (the terms NaN where the undirected ones hold).
         self._separation_cache = self.DeclareCacheEntry(
             "separations",
-            ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros(NUM_SLOTS)),
+            ValueProducer(allocate=lambda: AbstractValue.Make(np.zeros((3, NUM_SLOTS))),
                           calc=lambda context, value: value.set_value(
                               self._compute_separations(context))),
-            {self._points_port.ticket(), used.ticket()})
+            tickets)
         inputs = {self._separation_cache.ticket()}
         for name, calc in (("separation", self._calc_separation),
                            ("protective_distance", self._calc_protective),
@@ -150,47 +170,90 @@ class SeparationMonitor(LeafSystem):
 
     def separations(self, context) -> np.ndarray:
         """The separation output's value (see the class docstring)."""
-        return self._separation_cache.Eval(context)
+        return self._separation_cache.Eval(context)[0]
 
     def _compute_separations(self, context) -> np.ndarray:
         output = self._points_port.Eval(context)
-        result = np.full(NUM_SLOTS, np.inf)
+        result = np.full((3, NUM_SLOTS), np.nan)
         if output is None or output.problem() is not None:
-            return np.full(NUM_SLOTS, np.nan)
+            return result
+        result[0] = np.inf
         if not output.points:
             return result
         points, slots = output.point_slots
         if self._hull_type == "cuboid":
-            distances = hull_math.distance_to_cuboid(points, self._hull_port.Eval(context))
+            hull = self._hull_port.Eval(context)
+            distances = hull_math.distance_to_cuboid(points, hull)
         else:
             p_A, p_B, radii = self._capsules_port.Eval(context)
             distances = hull_math.distance_to_capsules(points, p_A, p_B, radii)
-        np.minimum.at(result, slots, distances)
+        if self._directed is None:
+            np.minimum.at(result[0], slots, distances)
+            return result
+        return self._directed_slots(context, points, slots, distances, hull)
+
+    def _directed_slots(self, context, points, slots, distances, hull) -> np.ndarray:
+        """Per slot [separation, S_r, S_s] of its point with the least margin, S_r and S_s directed
+        where the point is outside the hull and inside its undirected S_p (elsewhere the undirected
+        terms: inside the hull there is no direction, and beyond S_p no term matters)."""
+        near = distances < iso13855.HAND_ARM_DISTANCE
+        table = {name: np.where(near, self._near[name][slots], self._far[name][slots])
+                 for name in ("s_r", "s_s", "s_p")}
+        s_r, s_s, s_p = table["s_r"].copy(), table["s_s"].copy(), table["s_p"].copy()
+        u, outside = closest_directions(points, hull)
+        todo = np.flatnonzero(outside & (distances < s_p))
+        if len(todo):
+            s_now = float(self._path_port.Eval(context)[0])
+            travel = self._directed.travel(u[todo], hull, s_now, self._windows[slots[todo]])
+            reaction = np.minimum(travel[:, 0], s_r[todo])
+            total = np.minimum(travel[:, 1], s_r[todo] + s_s[todo])
+            s_p[todo] += reaction + np.maximum(total - reaction, 0.0) - s_r[todo] - s_s[todo]
+            s_r[todo], s_s[todo] = reaction, np.maximum(total - reaction, 0.0)
+        result = np.full((3, NUM_SLOTS), np.nan)
+        result[0] = np.inf
+        margin = distances - s_p
+        order = np.lexsort((-margin, slots))  # per slot, the least margin last
+        last = np.r_[slots[order][1:] != slots[order][:-1], True]
+        chosen = order[last]
+        result[:, slots[chosen]] = np.vstack([distances[chosen], s_r[chosen], s_s[chosen]])
         return result
 
     def terms(self, separation: np.ndarray) -> dict[str, np.ndarray]:
         """Each S_p term per slot, for the given separations (NaN counts as near)."""
         return {name: self._term(separation, name) for name in TERMS}
 
-    def _term(self, separation: np.ndarray, name: str) -> np.ndarray:
-        """One entry of `terms` (a port computes only its own)."""
+    def _term(self, separation: np.ndarray, name: str, directed=None) -> np.ndarray:
+        """One entry of `terms` (a port computes only its own); `directed`: the cache's value,
+        whose S_r and S_s replace the undirected ones where they are finite."""
         near = ~(separation >= iso13855.HAND_ARM_DISTANCE)
-        return np.where(near, self._near[name], self._far[name])
+        value = np.where(near, self._near[name], self._far[name])
+        if directed is None or name not in ("s_r", "s_s", "s_p"):
+            return value
+        if name == "s_p":
+            return value + sum(self._term(separation, term, directed) -
+                               np.where(near, self._near[term], self._far[term])
+                               for term in ("s_r", "s_s"))
+        own = directed[1 if name == "s_r" else 2]
+        return np.where(np.isfinite(own), own, value)
+
+    def _slot_term(self, context, name: str) -> np.ndarray:
+        cached = self._separation_cache.Eval(context)
+        return self._term(cached[0], name, cached if self._directed is not None else None)
 
     def _calc_separation(self, context, output: BasicVector):
         output.SetFromVector(self.separations(context))
 
     def _calc_protective(self, context, output: BasicVector):
-        output.SetFromVector(self._term(self.separations(context), "s_p"))
+        output.SetFromVector(self._slot_term(context, "s_p"))
 
     def _term_calc(self, name: str):
         def calc(context, output: BasicVector):
-            output.SetFromVector(self._term(self.separations(context), name))
+            output.SetFromVector(self._slot_term(context, name))
         return calc
 
     def _calc_violation(self, context, output: BasicVector):
         d = self.separations(context)
-        s_p = self._term(d, "s_p")
+        s_p = self._slot_term(context, "s_p")
         output.SetFromVector(np.where(np.isnan(d) | (d < s_p), 1.0, 0.0))
 
     def _calc_min_separation(self, context, output: BasicVector):
