@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
+from hrsf_drake import ssm
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.body_slots import FAIL_SAFE, NO_LIMIT, SLOT_NAMES
 from hrsf_drake.judge import JudgeReport
@@ -101,6 +102,11 @@ def limiting_region_name(slot: float) -> str:
     if slot == FAIL_SAFE:
         return "fail_safe"
     return SLOT_NAMES[int(slot)]
+
+
+def dominant_term_name(index: float) -> str:
+    """The S_p term an index of `ssm.TERM_NAMES` names ("" for NaN: nobody, or no trusted frame)."""
+    return ssm.TERM_NAMES[int(index)] if math.isfinite(index) else ""
 
 
 def phase_name(phase: float) -> str:
@@ -220,6 +226,8 @@ def write_run_csv(run_: ScrewingRun, path) -> Path:
                     row.append(limiting_region_name(columns["limiting_slot"][i]))
                 elif name == "phase":
                     row.append(phase_name(columns["phase"][i]))
+                elif name == "term_dominant":
+                    row.append(dominant_term_name(columns[name][i]))
                 else:
                     row.append(f"{columns[name][i]:.6g}")
             writer.writerow(row)

@@ -32,6 +32,15 @@ paper_cell:
     collaboration_time: [18.75, 19.75]
     cooperation_spot: [3.3, 1.5]
 
+# Directed S_r and S_s (beyond the paper): the robot's travel towards each body point, bounded from
+# its path (hrsf_drake/directed_reach.py), instead of its largest point speed in every direction.
+# The adversarial workers' base for it: python sims/mutations.py --baseline_only --scenario_name
+# directed_speeds; the study: sims/screwing.py --scenario_name paper_cell --scenario_text
+# "{safety: {directed_speeds: true}}".
+directed_speeds:
+  safety:
+    directed_speeds: true
+
 # The ISO/TS 15066 formula speeds for the authored iiwa instead of the paper's measured table.
 iso_speeds:
   safety:

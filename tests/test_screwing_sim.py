@@ -70,6 +70,10 @@ def test_quick_run_writes_summary_csvs_plots_and_the_diagram(quick_run):
             rows = list(csv.DictReader(f))
         assert list(rows[0])[:len(PAPER_COLUMNS)] == PAPER_COLUMNS
         assert {"speed_cap", "limiting_region", "phase"} <= set(rows[0])
+        if method["method"].startswith("oracle_"):  # why the cap is what it is, every sample
+            dominant = {r["term_dominant"] for r in rows}
+            assert dominant - {""} and dominant <= {"", "s_h", "s_r", "s_s", "c", "z_d", "z_r"}
+            assert any(float(r["term_separation"]) < float(r["term_s_p"]) for r in rows)
         if method["method"] == "human_absent":  # nobody enters: never closer than 28 m
             assert {r["phase"] for r in rows} == {"coexistence"}
             assert min(float(r["true_separation"]) for r in rows) > 28.0

@@ -80,3 +80,10 @@ def test_limiting_slot_terms_pick_the_limiting_or_closest_slot():
     assert columns["term_s_h"][1] == 2.0  # none limits: the closest slot
     assert columns["term_z_d"][2] == 6.0 + 4  # the limiting slot
     assert columns["term_s_p"][2] == pytest.approx(6 * 6 + sum(range(6)))
+    # Why: the slot's distance against that S_p, and its largest term (here the last, z_r).
+    assert math.isnan(columns["term_separation"][0]) and math.isnan(columns["term_dominant"][0])
+    assert columns["term_separation"][1] == 0.5
+    assert columns["term_separation"][2] == np.inf  # slot 6 limits: no point of its own here
+    assert columns["term_dominant"][1] == columns["term_dominant"][2] == 5
+    logs["s_h"][1][2, 1] = 100.0  # now S_h dominates the closest slot's S_p
+    assert limiting_slot_terms(logs, t)["term_dominant"][1] == 0
