@@ -33,10 +33,8 @@ types.)
 import dataclasses
 from pathlib import Path
 
-import yaml
-
 from hrsf_drake import iso13855
-from hrsf_drake.config_loading import ConfigError, load_typed, require
+from hrsf_drake.config_loading import ConfigError, load_typed, read_yaml, require
 
 OPEN_LOOP = ("approach", "leave_return")
 CLOSED_LOOP = ("follow_tool", "stand_outside", "lunge")
@@ -139,10 +137,7 @@ class AdversaryConfig:
 
 def worker_names(filename: str | Path = DEFAULT_WORKERS_FILE) -> list[str]:
     """The names of the workers in a workers file, in file order."""
-    try:
-        data = yaml.safe_load(Path(filename).read_text())
-    except OSError as e:
-        raise ConfigError(f"cannot read workers file {filename}: {e.strerror}") from None
+    data = read_yaml(filename, "the workers file")
     if not isinstance(data, dict):
         raise ConfigError(f"{filename}: expected a mapping of worker names to specs")
     return list(data)

@@ -103,6 +103,19 @@ def _validate(obj, path: str = "") -> None:
             raise ConfigError(f"{path}.{e}" if path else str(e)) from None
 
 
+def read_yaml(path: str | Path, what: str, error: type[Exception] = ConfigError):
+    """The YAML in file `path` (yaml.safe_load: no tags that build objects). `error` (ConfigError by
+    default), its message starting with the path, if the file cannot be read ("cannot read `what`")
+    or is not valid YAML."""
+    path = Path(path)
+    try:
+        return yaml.safe_load(path.read_text())
+    except OSError as e:
+        raise error(f"{path}: cannot read {what}: {e.strerror}") from None
+    except yaml.YAMLError as e:
+        raise error(f"{path}: invalid YAML: {e}") from None
+
+
 def load_typed(schema, *, filename: str | Path | None = None, child_name: str | None = None,
                text: str | None = None, defaults=None):
     """Loads `schema` from a YAML file (optionally one named child of it) and/or a YAML text.
@@ -114,12 +127,7 @@ def load_typed(schema, *, filename: str | Path | None = None, child_name: str | 
     sources = []
     if filename is not None:
         filename = Path(filename)
-        try:
-            data = yaml.safe_load(filename.read_text())
-        except OSError as e:
-            raise ConfigError(f"cannot read scenario file {filename}: {e.strerror}") from None
-        except yaml.YAMLError as e:
-            raise ConfigError(f"{filename}: invalid YAML: {e}") from None
+        data = read_yaml(filename, "the scenario file")
         if child_name is not None:
             if not isinstance(data, dict) or child_name not in data:
                 known = sorted(data) if isinstance(data, dict) else []

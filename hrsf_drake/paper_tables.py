@@ -20,9 +20,8 @@ import math
 from collections.abc import Callable
 from pathlib import Path
 
-import yaml
-
 from hrsf_drake import ssm
+from hrsf_drake.config_loading import read_yaml
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.perception.methods import PAPER_PRESETS, Method
 from hrsf_drake.speed_presets import PAPER_TABLE_MM_S, SpeedPreset
@@ -89,12 +88,7 @@ def load_paper_reference(path: str | Path) -> dict:
     """The paper's numbers (`sims/results/paper_reference.yaml`, yaml.safe_load), every section
     present with its `source` (label and lines) and every field the tables read."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise MeasurementError(f"{path}: cannot read the paper's reference: {e.strerror}") from None
-    except yaml.YAMLError as e:
-        raise MeasurementError(f"{path}: not valid YAML: {e}") from None
+    data = read_yaml(path, "the paper's reference", MeasurementError)
     sections = [(section,) for section in PAPER_SECTIONS if section != "appendix"]
     sections += [("appendix", name) for name in field(data, path, "appendix")]
     for keys in sections:

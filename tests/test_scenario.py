@@ -51,7 +51,7 @@ def test_bad_keys_and_values_name_the_field(text, field):
 def test_file_errors_name_the_file_and_scenario(tmp_path):
     with pytest.raises(ConfigError, match="no scenario named 'nope'"):
         load_scenario(filename=SCENARIO_FILE, scenario_name="nope")
-    with pytest.raises(ConfigError, match="cannot read scenario file"):
+    with pytest.raises(ConfigError, match="cannot read the scenario file"):
         load_scenario(filename=tmp_path / "missing.yaml")
     bad = tmp_path / "bad.yaml"
     bad.write_text("default: {path: {screws: screw_1}}\n")
