@@ -61,3 +61,14 @@ def parse_method(name: str) -> SafetyMethod:
 def approach_of(method: SafetyMethod) -> Approach:
     """The registered approach of `method`'s kind."""
     return _BY_KIND[method.kind]
+
+
+def paper_key(name: str) -> str | None:
+    """The key of the paper's Table cycle row for an approach (`sims/results/paper_reference.yaml`):
+    its perception method's (an oracle or a network stands for that method), else its own name;
+    None for a name the registry lacks."""
+    try:
+        method = parse_method(name)
+    except ValueError:
+        return None
+    return method.perception.value if method.perception is not None else method.name

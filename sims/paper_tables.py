@@ -29,7 +29,7 @@ import sys
 from pathlib import Path
 
 from hrsf_drake import paper_tables, paper_tables_accuracy, paper_tables_contact, speed_presets
-from hrsf_drake.diagrams.approaches import parse_method
+from hrsf_drake.diagrams.approaches import paper_key
 from hrsf_drake.model_paths import models_dir
 from hrsf_drake.paper_tables import MeasurementError
 
@@ -55,16 +55,6 @@ WRITERS = {
     "cycle": "python sims/screwing.py --scenario_name paper_cell --repetitions 10 --out DIR "
              "(then copy DIR/summary.json)",
 }
-
-
-def paper_key(name: str) -> str | None:
-    """The key of the paper's cycle row for an approach: its perception method's (an oracle or a
-    network stands for that method), else its own name; None for a name the registry lacks."""
-    try:
-        method = parse_method(name)
-    except ValueError:
-        return None
-    return method.perception.value if method.perception is not None else method.name
 
 
 def run(*, paper: str | Path = DEFAULT_INPUTS["paper"],

@@ -31,7 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hrsf_drake import iso15066
+from hrsf_drake import iso15066, paper_tables
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.adversary import DEFAULT_WORKERS_FILE, load_worker, with_worker
 from hrsf_drake.config_loading import ConfigError, add_scenario_arguments, chosen_scenario_name
@@ -40,7 +40,8 @@ from hrsf_drake.diagrams.graphviz import write_graphviz
 from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
 from hrsf_drake.diagrams.judge import judge_totals
 from hrsf_drake.diagrams.screwing_runs import ScrewingRun, simulate_screwing, write_run_csv
-from hrsf_drake.diagrams.approaches import DEFAULT_METHODS, all_method_names, parse_method
+from hrsf_drake.diagrams.approaches import (
+    DEFAULT_METHODS, all_method_names, paper_key, parse_method)
 from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
 from hrsf_drake.scenario import Scenario, load_scenario
 from hrsf_drake.screwing_path import PathPlanningError
@@ -50,6 +51,7 @@ DEFAULT_SCENARIO_NAME = "default"
 QUICK_SCENARIO_NAME = "quick"
 DEFAULT_REPETITIONS = 3
 DEFAULT_OUT = Path("out") / "screwing"
+PAPER_REFERENCE = DEFAULT_SCENARIO_FILE.parent / "results" / "paper_reference.yaml"
 
 
 @dataclasses.dataclass
@@ -371,6 +373,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     print(format_table(result, repetitions))
+    summary = Path(args.out) / "summary.json"
+    if summary.is_file():  # beside the paper's Table cycle (sims/paper_tables.py has them all)
+        print("\n" + paper_tables.cycle_table(
+            summary, paper_tables.load_paper_reference(PAPER_REFERENCE), paper_key).markdown())
     if result.summaries[0].runs[0].contact_verdicts is not None:
         print("\n" + format_contact_table(
             [(s.method.title, _contacts(s)) for s in result.summaries],

@@ -41,6 +41,9 @@ def test_quick_run_prints_the_cycle_table(quick_run):
         assert title in text
     assert "vs laser" in text and "violations" in text
     assert "judge" in text and "0 / 0" in text
+    # and beside the paper's Table cycle, from the summary.json it wrote
+    assert "(measured - paper) / paper" in text and "26.98 ± 0.59 (Laser Scanner)" in text
+    assert "| Human Absent (physical limit) | human_absent |" in text
 
 
 def test_quick_run_writes_summary_csvs_plots_and_the_diagram(quick_run):
