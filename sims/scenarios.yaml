@@ -5,10 +5,15 @@
 # works at the engine block (collaboration) and leaves for another spot (cooperation).
 default: {}
 
-# The paper's assumptions: S_p without the robot's braking time (T_s = 0).
+# The paper's assumptions: S_p without the robot's braking time (T_s = 0). The laser scanner's S
+# shrinks with it (1.36 m instead of 1.67 m), and its field around the task's restricted space
+# (0.73 m) would leave a corridor along the right fence by which a worker reaches its S_p unseen
+# (the coverage check refuses it: (-0.55, -1.55) m); a restricted space of 0.9 m closes it.
 paper:
   safety:
     stopping_time: 0.0
+  cell:
+    restricted_space_radius: 0.9
 
 # The paper's experiment, calibrated (issue "Paper"): the path and the worker's timing chosen so that
 # the two baselines match the paper's Table "cycle" (no safety 35.08 s, laser scanner 26.98 s),

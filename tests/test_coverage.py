@@ -144,7 +144,8 @@ def test_guard_schema_errors_name_the_field():
 # The study's cell (these build the models: a few seconds each).
 
 @pytest.mark.parametrize("name", ["default", "paper", "iso_speeds", "sitting", "quick",
-                                  "measured", "fast_perception", "contact"])
+                                  "measured", "fast_perception", "contact", "paper_cell",
+                                  "directed_speeds"])
 def test_every_named_scenario_is_covered(name):
     from hrsf_drake.diagrams.coverage_maps import study_coverage_maps
     for m in study_coverage_maps(load_scenario(filename=SCENARIOS, scenario_name=name)):

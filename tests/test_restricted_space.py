@@ -131,3 +131,21 @@ def test_bad_restricted_space_fields_are_refused():
         with pytest.raises(ConfigError, match=field):
             load_scenario(filename=ROOT / "sims" / "scenarios.yaml", scenario_name="quick",
                           scenario_text=text)
+
+
+def test_the_paper_scenarios_smaller_s_needs_a_larger_restricted_space():
+    """With T_s = 0 (`paper`) the scanner's S is smaller, and a field around the task's own
+    restricted space leaves a corridor along the right fence into S_p; the scenario's 0.9 m
+    closes it (sims/scenarios.yaml says so)."""
+    from hrsf_drake import coverage
+    from hrsf_drake.diagrams.coverage_maps import study_coverage_maps
+
+    def scanner_map(text):
+        scenario = load_scenario(filename=ROOT / "sims" / "scenarios.yaml", scenario_name="paper",
+                                 scenario_text=text)
+        (scanner,) = study_coverage_maps(scenario, ["laser_scanner"])
+        return scanner
+
+    coverage.check_coverage(scanner_map("{}"))
+    with pytest.raises(coverage.CoverageError, match=r"\(-0.55, -1.55\) m"):
+        coverage.check_coverage(scanner_map("{cell: {restricted_space_radius: null}}"))
