@@ -374,7 +374,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     print(format_table(result, repetitions))
     summary = Path(args.out) / "summary.json"
-    if summary.is_file():  # beside the paper's Table cycle (sims/paper_tables.py has them all)
+    if all(s.complete for s in result.summaries):  # beside the paper's Table cycle
         print("\n" + paper_tables.cycle_table(
             summary, paper_tables.load_paper_reference(PAPER_REFERENCE), paper_key).markdown())
     if result.summaries[0].runs[0].contact_verdicts is not None:
