@@ -116,10 +116,10 @@ def add_hrsf_chain(inputs: ApproachInputs, perception, sensing: float,
     builder.Connect(body_points, tracker.get_input_port())
     if not mutation.no_person_clear:
         body_points = tracker.GetOutputPort("body_points")
+    directed = path_cuboids(setup) if safety.directed_speeds else None
     monitor = builder.AddNamedSystem("separation_monitor", SeparationMonitor(
-        ssm_parameters, hull_type=safety.hull, term_factors=mutation.factors,
-        directed=path_cuboids(setup) if safety.directed_speeds else None))
-    if safety.directed_speeds:
+        ssm_parameters, hull_type=safety.hull, term_factors=mutation.factors, directed=directed))
+    if directed is not None:
         builder.Connect(inputs.path_state, monitor.GetInputPort("path_state"))
     builder.Connect(body_points, monitor.GetInputPort("body_points"))
     builder.Connect(hull.GetOutputPort("hull"), monitor.GetInputPort("hull"))

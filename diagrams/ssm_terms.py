@@ -79,7 +79,7 @@ def path_cuboids(setup) -> PathCuboids:
         s_values = path_grid(setup.geometric_path.s_end, DIRECTED_GRID_STEP)
         cached = setup._path_cuboids = PathCuboids.from_boxes(
             s_values, hull_boxes(setup, s_values),
-            float(np.max(setup.speed_table.g)) * float(s_values[1] - s_values[0]))
+            setup.speed_table.sampling_margin(s_values[1] - s_values[0]))
     return cached
 
 
@@ -211,8 +211,9 @@ def limiting_slot_terms(logs: dict, times: np.ndarray) -> dict[str, np.ndarray]:
     """Columns s_h, s_r, s_s, c, z_d, z_r, s_p (m) on the time base `times`: the SeparationMonitor's
     terms of the limiting slot, or of the closest slot when none limits (NaN with nobody in view or
     an untrusted frame), with that slot's separation (`term_separation`, m) and its largest term
-    (`term_dominant`, an index of `ssm.TERM_NAMES`). `logs`: name -> (times, values (k x N)) with the monitor's term ports,
-    `separation` and the limiter's `limiting_slot`; empty columns without them."""
+    (`term_dominant`, an index of `ssm.TERM_NAMES`). `logs`: name -> (times, values (k x N)) with
+    the monitor's term ports, `separation` and the limiter's `limiting_slot`; empty columns
+    without them."""
     names = ssm.TERM_NAMES + ("s_p",)
     if not all(name in logs for name in ssm.TERM_NAMES + ("separation", "limiting_slot")):
         return {}
@@ -230,8 +231,8 @@ def limiting_slot_terms(logs: dict, times: np.ndarray) -> dict[str, np.ndarray]:
     # Why the cap is what it is: the slot's distance against that S_p, and its largest term.
     columns["separation"] = np.where(valid, separation[chosen, k], np.nan)
     stacked = np.array([columns[name] for name in ssm.TERM_NAMES])
-    columns["dominant"] = np.where(valid, np.argmax(np.nan_to_num(stacked, nan=-np.inf), axis=0)
-                                   if len(t) else 0, np.nan)
+    columns["dominant"] = np.where(
+        valid, np.argmax(np.nan_to_num(stacked, nan=-np.inf), axis=0), np.nan)
     hold = np.clip(np.searchsorted(t, times, side="right") - 1, 0, max(len(t) - 1, 0))
     return {f"term_{name}": (columns[name][hold] if len(t) else np.full(len(times), np.nan))
             for name in names + ("separation", "dominant")}

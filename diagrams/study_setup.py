@@ -89,12 +89,17 @@ def method_preset(method: SafetyMethod, scenario: Scenario) -> MethodPreset:
         source=f"{preset.source}, latency x{perception.latency_scale:g}, "
                f"error x{perception.error_scale:g}")
 
+
 def task_space(setup: StudySetup) -> RestrictedSpace:
-    """The task's restricted space (`hrsf_drake.restricted_space`) of the setup's robot and path."""
-    plant = setup.robot_model.plant
-    return task_restricted_space(plant, RobotKinematics(plant, setup.spheres), setup.spheres,
-                                 setup.geometric_path, setup.speed_table,
-                                 robot_base_position(plant))
+    """The task's restricted space (`hrsf_drake.restricted_space`) of the setup's robot and path
+    (computed once per setup: every laser-scanner Diagram built from it asks for it)."""
+    cached = getattr(setup, "_task_space", None)
+    if cached is None:
+        plant = setup.robot_model.plant
+        cached = setup._task_space = task_restricted_space(
+            plant, RobotKinematics(plant, setup.spheres), setup.spheres, setup.geometric_path,
+            setup.speed_table, robot_base_position(plant))
+    return cached
 
 
 def restricted_space_radius(setup: StudySetup) -> float:

@@ -29,6 +29,11 @@ class PathSpeedTable:
     def at(self, s: float) -> float:
         return float(np.interp(s, self.s, self.g))
 
+    def sampling_margin(self, step: float) -> float:
+        """The furthest (m) any point of the robot moves between two samples `step` apart in s:
+        the path's largest point speed per unit s_dot times the step."""
+        return float(np.max(self.g)) * float(step)
+
     def window_max(self, s0: float, s1: float) -> np.ndarray:
         """The table entries with s in [s0, s1] (at least the one nearest s0)."""
         i0 = max(0, int(np.searchsorted(self.s, s0, side="right")) - 1)

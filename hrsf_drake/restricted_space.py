@@ -56,6 +56,6 @@ def task_restricted_space(plant, kinematics: RobotKinematics, spheres: RobotSphe
     # Grid spacing in s, times the largest point speed per unit s: the furthest any point moves
     # between two samples (each point of the path is within half of it of a sample; the whole is
     # kept as a margin).
-    margin = float(np.max(speed_table.g)) * float(s_grid[1] - s_grid[0])
+    margin = speed_table.sampling_margin(s_grid[1] - s_grid[0])
     return RestrictedSpace(axis_xy=base_W[:2].copy(), radius=radius + margin,
                            z_min=z_min - margin, z_max=z_max + margin, sampling_margin=margin)

@@ -313,7 +313,8 @@ def format_table(result: StudyResult, repetitions: int) -> str:
     lines += ["", "vs laser / vs none: cycle-time reduction against the laser scanner and against no "
               "additional safety system; / absent: the cycle time over human_absent's (no worker "
               "in the cell, full speed: the physical limit).",
-              "judge: the approach-independent judge's violation intervals / violating samples, summed over the runs (hrsf_drake/judge.py).",
+              "judge: the approach-independent judge's violation intervals / violating samples, "
+              "summed over the runs (hrsf_drake/judge.py).",
               "violations and contacts: the ground-truth safety "
               "monitor's counts, summed over the runs (unsafe: contact faster than z_dot_max)."]
     if physical:

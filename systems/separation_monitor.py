@@ -197,18 +197,17 @@ class SeparationMonitor(LeafSystem):
         where the point is outside the hull and inside its undirected S_p (elsewhere the undirected
         terms: inside the hull there is no direction, and beyond S_p no term matters)."""
         near = distances < iso13855.HAND_ARM_DISTANCE
-        table = {name: np.where(near, self._near[name][slots], self._far[name][slots])
-                 for name in ("s_r", "s_s", "s_p")}
-        s_r, s_s, s_p = table["s_r"].copy(), table["s_s"].copy(), table["s_p"].copy()
+        s_r, s_s, s_p = (np.where(near, self._near[name][slots], self._far[name][slots])
+                         for name in ("s_r", "s_s", "s_p"))
         u, outside = closest_directions(points, hull)
         todo = np.flatnonzero(outside & (distances < s_p))
         if len(todo):
             s_now = float(self._path_port.Eval(context)[0])
             travel = self._directed.travel(u[todo], hull, s_now, self._windows[slots[todo]])
             reaction = np.minimum(travel[:, 0], s_r[todo])
-            total = np.minimum(travel[:, 1], s_r[todo] + s_s[todo])
-            s_p[todo] += reaction + np.maximum(total - reaction, 0.0) - s_r[todo] - s_s[todo]
-            s_r[todo], s_s[todo] = reaction, np.maximum(total - reaction, 0.0)
+            braking = np.maximum(np.minimum(travel[:, 1], s_r[todo] + s_s[todo]) - reaction, 0.0)
+            s_p[todo] += reaction + braking - s_r[todo] - s_s[todo]
+            s_r[todo], s_s[todo] = reaction, braking
         result = np.full((3, NUM_SLOTS), np.nan)
         result[0] = np.inf
         margin = distances - s_p
@@ -230,8 +229,7 @@ class SeparationMonitor(LeafSystem):
         if directed is None or name not in ("s_r", "s_s", "s_p"):
             return value
         if name == "s_p":
-            return value + sum(self._term(separation, term, directed) -
-                               np.where(near, self._near[term], self._far[term])
+            return value + sum(self._term(separation, term, directed) - self._term(separation, term)
                                for term in ("s_r", "s_s"))
         own = directed[1 if name == "s_r" else 2]
         return np.where(np.isfinite(own), own, value)
