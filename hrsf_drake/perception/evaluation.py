@@ -184,7 +184,7 @@ def _pct(value) -> str:
 
 # The paper's Table overall_prediction_error_estimation (mm), from its presets.
 PAPER_BOUNDS_MM = {m.value: tuple(round(1000 * b) for b in PAPER_PRESETS[m].error_bound)
-                   for m in Method}
+                   for m in PAPER_PRESETS}
 
 
 def _reported(report: dict, methods) -> list[tuple[Method, dict]]:
@@ -199,7 +199,7 @@ def markdown_tables(report: dict) -> str:
              "|---|---|---|---|---|---|---|---|"]
     for method, r in _reported(report, Method):
         o = r["overall"]
-        paper = " / ".join(str(v) for v in PAPER_BOUNDS_MM[method.value])
+        paper = " / ".join(str(v) for v in PAPER_BOUNDS_MM.get(method.value, ("-",) * 3))
         lines.append(f"| {method.title} | {_mm(o.get('dx_bound'))} | {_mm(o.get('dy_bound'))} | "
                      f"{_mm(o.get('dz_bound'))} | {paper} | {_pct(o['failure_rate'])} | {o['n']} | "
                      f"{_mm(o.get('hull_error_mean'))} ± {_mm(o.get('hull_error_std'))} |")

@@ -37,7 +37,8 @@ from hrsf_drake.perception.weights import LoadedModel, load_model
 
 class Detector:
     """A loaded network and its decoding, for images of the camera's resolution. `backend` runs the
-    network: "torch", "onnxruntime" or "auto" (onnxruntime where installed; `onnx_backend`)."""
+    network: "torch", "onnxruntime" or "auto" (onnxruntime where installed; `onnx_backend`). A
+    real-world method's models always run on LiteRT ("litert"), on the full-resolution image."""
 
     def __init__(self, model: LoadedModel, threads: int | None = None, backend: str = "auto"):
         self.model = model
@@ -45,11 +46,16 @@ class Detector:
         self.threads = threads
         self.thresholds = Thresholds.from_metadata(model.metadata)
         self.backend = onnx_backend.resolve_backend(backend)
+        if self.method.pretrained:
+            self.backend = "litert"
         self._onnx = (onnx_backend.OnnxNetwork(model, threads)
                       if self.backend == "onnxruntime" else None)
 
     def forward(self, color: np.ndarray) -> torch.Tensor:
-        """The raw network output of one RGB uint8 image at the network's input size."""
+        """The raw network output of one RGB uint8 image at the network's input size (a real-world
+        method's: its `realworld.RealWorldResult` on the image as it is)."""
+        if self.method.pretrained:
+            return self.model.net(color, threads=self.threads)
         w, h = self.model.input_size
         if color.shape[:2] != (h, w):
             color = cv2.resize(color, (w, h), interpolation=cv2.INTER_AREA)

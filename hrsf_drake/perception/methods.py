@@ -1,6 +1,7 @@
 """The perception methods and the presets that describe them to the safety logic.
 
-`Method` has one member per method of the registry (`method_specs.REGISTERED`, the paper's four);
+`Method` has one member per method of the registry (`method_specs.REGISTERED`: the paper's four,
+trained here, and the real-world backend's three, `PAPER_METHODS` and `REAL_WORLD_METHODS`);
 what a method does at each stage is its spec (`Method.spec`, one module per method).
 
 A preset gives what S_p needs from a method: its worst-case latency t_Lat-Max (for S_h) and its
@@ -41,6 +42,11 @@ class _MethodEnum(enum.Enum):
     def title(self) -> str:
         return self.spec.title
 
+    @property
+    def pretrained(self) -> bool:
+        """A real-world pretrained model (`method_specs.REAL_WORLD`), not a network trained here."""
+        return self.value in method_specs.REAL_WORLD
+
     @classmethod
     def parse(cls, text: str) -> "Method":
         for method in cls:
@@ -55,6 +61,10 @@ class _MethodEnum(enum.Enum):
 # BODY_PART_SEGMENTATION (body part parsing).
 Method = _MethodEnum("Method", [(name.upper(), name) for name in method_specs.REGISTERED],
                      module=__name__, qualname="Method")
+# The paper's four methods (the networks trained here) and the real-world backend's methods
+# (REALWORLD_BODY_SEGMENTATION, REALWORLD_POSE_ESTIMATION, REALWORLD_BODY_PART_SEGMENTATION).
+PAPER_METHODS = tuple(Method(name) for name in method_specs.TRAINED)
+REAL_WORLD_METHODS = tuple(Method(name) for name in method_specs.REAL_WORLD)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,7 +77,8 @@ class MethodPreset:
     source: str
 
 
-# The paper's Table "sep_distance" (t_Lat-Max) and Table "overall_prediction_error_estimation".
+# The paper's Table "sep_distance" (t_Lat-Max) and Table "overall_prediction_error_estimation":
+# its four methods (PAPER_METHODS) only.
 PAPER_PRESETS: dict[Method, MethodPreset] = {
     Method.BODY_RECOGNITION: MethodPreset(
         Method.BODY_RECOGNITION, 0.370, (0.346, 0.767, 0.399), "paper"),

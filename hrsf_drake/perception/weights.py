@@ -49,6 +49,12 @@ def weights_dir() -> Path:
 
 
 def default_weights_path(method: Method) -> Path:
+    """`models/perception/<method>.pt`; for a real-world method the folder of its packaged
+    `.tflite` models (`litert_models.models_folder`)."""
+    if method.pretrained:
+        from hrsf_drake.perception import litert_models
+
+        return litert_models.models_folder()
     return weights_dir() / f"{method.value}.pt"
 
 
@@ -90,6 +96,10 @@ def save_model(path: str | Path, net: PerceptionNet, arch: dict, metadata: dict)
 def load_model(path: str | Path | None = None, method: Method | str | None = None) -> LoadedModel:
     """Loads a network for `method` from `path` (default: the committed weights of `method`).
 
+    A real-world method (`Method.pretrained`) loads its `.tflite` models instead, from the folder
+    `path` (default: the packaged `models/blazepose/`, checked against its SHA-256 sums); its
+    errors are `litert_models.RealWorldModelError`s naming the file.
+
     Raises:
         WeightsError: the file is missing, unreadable or corrupt, is not a weights file of this
             format, holds another method or architecture version, or its weights do not fit the
@@ -97,6 +107,10 @@ def load_model(path: str | Path | None = None, method: Method | str | None = Non
     """
     if isinstance(method, str):
         method = Method.parse(method)
+    if method is not None and method.pretrained:
+        if path is not None and Path(path) == default_weights_path(method):
+            path = None  # the packaged models
+        return method.spec.load(path)
     if path is None:
         if method is None:
             raise ValueError("load_model needs a path or a method")

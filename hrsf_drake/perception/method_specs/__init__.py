@@ -20,12 +20,20 @@ import functools
 import importlib
 
 # One line per method: a module of this package with a `SPEC`, in the order of the tables.
-REGISTERED = (
+# The paper's four, as networks this project trains on renders of the mannequin:
+TRAINED = (
     "body_recognition",
     "body_segmentation",
     "pose_estimation",
     "body_part_segmentation",
 )
+# The real-world pretrained backend (mediapipe's models, `realworld_base`), beside three of them:
+REAL_WORLD = (
+    "realworld_body_segmentation",
+    "realworld_pose_estimation",
+    "realworld_body_part_segmentation",
+)
+REGISTERED = TRAINED + REAL_WORLD
 
 
 @functools.cache

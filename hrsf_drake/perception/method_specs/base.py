@@ -89,6 +89,13 @@ class MethodSpec(abc.ABC):
     output_channels: int
     stride: int  # of the head's output (networks.BOX_STRIDE or DENSE_STRIDE)
     trains_on_windows: bool  # dense methods train on windows (training.crop), boxes on frames
+    # A pretrained model run as it ships (the real-world backend, `realworld_base`): no network
+    # head, no training; `load` gives its `weights.LoadedModel`.
+    pretrained: bool = False
+
+    def load(self, path):
+        """The `weights.LoadedModel` of a pretrained method from `path` (None: as packaged)."""
+        raise TypeError(f"{self.name} is trained by this project: load it with weights.load_model")
 
     def init_head(self, bias) -> None:
         """Initialises the head's last bias (a torch tensor, in place); default: as constructed."""
