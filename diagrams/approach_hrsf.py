@@ -16,7 +16,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from hrsf_drake import ssm
-from hrsf_drake.perception.methods import Method, MethodPreset
+from hrsf_drake.perception.methods import PAPER_METHODS, Method, MethodPreset
 from hrsf_drake.presence import default_exit_margin
 from hrsf_drake.safety_methods import ORACLE_PREFIX, SafetyKind, SafetyMethod
 from hrsf_drake.scenario import Scenario
@@ -160,13 +160,14 @@ class _CameraApproach(Approach):
 
 
 class OracleApproach(_CameraApproach):
-    """`oracle_<method>`: ground-truth perception with the method's latency and errors."""
+    """`oracle_<method>`: ground-truth perception with the method's latency and errors (the paper's
+    four methods: a real-world method's oracle would be its paper method's)."""
 
     kind = SafetyKind.ORACLE
 
     def methods(self):
         return tuple(SafetyMethod(f"{ORACLE_PREFIX}{m.value}", self.kind, m,
-                                  title=f"{m.title} (oracle)") for m in Method)
+                                  title=f"{m.title} (oracle)") for m in PAPER_METHODS)
 
     def add(self, inputs: ApproachInputs) -> ApproachParts:
         preset = method_preset(inputs.method, inputs.scenario)
@@ -177,7 +178,8 @@ class OracleApproach(_CameraApproach):
 
 
 class NetworkApproach(_CameraApproach):
-    """`<method>`: the project's trained network in the loop, on the rendered camera images."""
+    """`<method>`: the project's trained network, or a real-world pretrained model
+    (`realworld_<method>`), in the loop on the rendered camera images."""
 
     kind = SafetyKind.MODEL
     in_default_study = False  # slower: every frame is rendered and inferred

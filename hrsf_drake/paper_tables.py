@@ -23,7 +23,7 @@ from pathlib import Path
 from hrsf_drake import ssm
 from hrsf_drake.config_loading import read_yaml
 from hrsf_drake.body_regions import BodyRegion
-from hrsf_drake.perception.methods import PAPER_PRESETS, Method
+from hrsf_drake.perception.methods import PAPER_METHODS, PAPER_PRESETS, Method
 from hrsf_drake.speed_presets import PAPER_TABLE_MM_S, SpeedPreset
 
 PAPER_SECTIONS = ("sep_distance", "overall_prediction_error_estimation", "velocity_body",
@@ -96,7 +96,7 @@ def load_paper_reference(path: str | Path) -> dict:
         lines = field(data, path, *keys, "source", "lines", kind=list)
         if len(lines) != 2 or not all(isinstance(n, int) for n in lines):
             raise MeasurementError(f"{path}: {'.'.join(keys)}.source.lines: expected [first, last]")
-    for method in Method:
+    for method in PAPER_METHODS:
         field(data, path, "sep_distance", "s_h_mm", method.value, kind=float)
     for name, row in field(data, path, "cycle", "t_cycle_s").items():
         for key, kind in (("title", str), ("mean", float), ("std", float)):
@@ -180,7 +180,7 @@ def sep_distance_table(path: Path, paper: dict) -> Table:
     data = read_json(path)
     section = paper["sep_distance"]
     rows = []
-    for method in Method:
+    for method in PAPER_METHODS:
         latency = field(data, path, "methods", method.value, "latency_max", kind=float)
         paper_latency = PAPER_PRESETS[method].max_latency
         rows.append([method.title, fmt(latency, 0, 1e3),

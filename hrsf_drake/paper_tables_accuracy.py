@@ -17,7 +17,7 @@ from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.paper_tables import (
     MeasurementError, Source, Table, field, fmt, paper_source, read_json, relative)
 from hrsf_drake.perception.evaluation import WHOLE_BODY
-from hrsf_drake.perception.methods import PAPER_PRESETS, Method
+from hrsf_drake.perception.methods import PAPER_METHODS, PAPER_PRESETS, Method
 
 AXES = "xyz"
 
@@ -26,7 +26,7 @@ def load_accuracy(path: Path) -> tuple[dict, Source]:
     """The accuracy study's report (method -> summaries), every method present, and its Source."""
     data = read_json(path)
     report = field(data, path, "report")
-    for method in Method:
+    for method in PAPER_METHODS:
         for axis in AXES:
             field(report, path, method.value, "overall", f"d{axis}_bound", kind=float,
                   prefix="report.")
@@ -56,7 +56,7 @@ def _pct(value) -> str:
 
 def overall_error_table(report: dict, source: Source, paper: dict) -> Table:
     rows = []
-    for method in Method:
+    for method in PAPER_METHODS:
         overall = report[method.value]["overall"]
         measured = [overall[f"d{a}_bound"] for a in AXES]
         bound = PAPER_PRESETS[method].error_bound
@@ -133,7 +133,7 @@ def plot_standing_errors(report: dict, path: Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    methods = [m for m in Method if m.per_region]
+    methods = [m for m in PAPER_METHODS if m.per_region]
     fig, axes = plt.subplots(len(methods), 3, figsize=(15, 4 * len(methods)), squeeze=False)
     for i, method in enumerate(methods):
         groups = _groups(report, method, "standing")

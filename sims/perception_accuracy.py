@@ -88,7 +88,7 @@ class AccuracyResult:
 def run(*, frames_per_cell: int = 20, seed: int = DEFAULT_SEED, methods: list[Method] | None = None,
         camera: CameraConfig | None = None, weights: dict[Method, Path] | None = None,
         bins=evaluation.DISTANCE_BINS, threads: int = 2, out: str | Path | None = None,
-        progress=print) -> AccuracyResult:
+        errors: bool = False, progress=print) -> AccuracyResult:
     camera = camera or default_camera()
     methods = methods or list(Method)
     weights = weights or {}
@@ -134,6 +134,11 @@ def run(*, frames_per_cell: int = 20, seed: int = DEFAULT_SEED, methods: list[Me
                 "definitions": evaluation.__doc__, "report": report}
         files.append(out / "accuracy.json")
         files[-1].write_text(json.dumps(data, indent=1, allow_nan=True))
+        if errors:  # the per-frame errors, as sims/perception_errors.py writes them
+            files.append(out / "accuracy_errors.json")
+            files[-1].write_text(json.dumps(evaluation.error_samples_file(
+                report, comparisons, seed=seed, frames_per_cell=frames_per_cell),
+                separators=(",", ":")))
         files.append(out / "accuracy.md")
         files[-1].write_text(
             f"Evaluation set: {len(frames)} rendered frames (seed {seed}, {frames_per_cell} per "
@@ -158,16 +163,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", default="out/perception")
     parser.add_argument("--quick", action="store_true",
                         help="1 frame per posture in two distance bands, for tests")
+    parser.add_argument("--errors", action="store_true",
+                        help="also write --out/accuracy_errors.json (the per-frame errors, as "
+                             "sims/perception_errors.py), e.g. for sims/perception_merge.py")
     args = parser.parse_args(argv)
     camera = default_camera()
     if args.no_depth_noise:
         camera = dataclasses.replace(camera, depth_noise=DepthNoiseConfig(enabled=False))
     weights = None
     if args.weights_dir:
-        weights = {m: Path(args.weights_dir) / f"{m.value}.pt" for m in Method}
+        weights = {m: Path(args.weights_dir) / f"{m.value}.pt" for m in Method
+                   if not m.pretrained}  # the real-world models: always the packaged ones
     result = run(frames_per_cell=1 if args.quick else args.frames, seed=args.seed,
                  methods=args.methods, camera=camera, weights=weights, threads=args.threads,
-                 bins=QUICK_BINS if args.quick else evaluation.DISTANCE_BINS, out=args.out)
+                 bins=QUICK_BINS if args.quick else evaluation.DISTANCE_BINS, out=args.out,
+                 errors=args.errors)
     print(evaluation.markdown_tables(result.report).split("\n\n### Error by distance")[0])
     print("wrote", ", ".join(str(f) for f in result.files))
     return 0

@@ -33,10 +33,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     result = perception_accuracy.run(frames_per_cell=args.frames, seed=args.seed,
                                      threads=args.threads)
-    data = {"format": evaluation.ERROR_SAMPLES_FORMAT, "seed": args.seed,
-            "frames_per_cell": args.frames, "report_overall": {
-                m: r["overall"] for m, r in result.report.items()},
-            "methods": evaluation.error_samples(result.comparisons)}
+    data = evaluation.error_samples_file(result.report, result.comparisons, seed=args.seed,
+                                         frames_per_cell=args.frames)
     Path(args.out).write_text(json.dumps(data, separators=(",", ":")))
     print("wrote", args.out)
     return 0

@@ -175,13 +175,14 @@ def markdown(results: list[MethodLatency], sim_time: float) -> str:
              "frames processed | t_Lat mean (ms) | t_Lat-Max (ms) | S_h (mm) | "
              "paper t_Lat-Max / S_h |", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
-        paper = PAPER_SEP_DISTANCE[r.method.value]
+        paper = PAPER_SEP_DISTANCE.get(r.method.value)  # none for a real-world method
+        paper = f"{paper[0]} ms / {paper[1]} mm" if paper else "-"
         lines.append(
             f"| {r.method.title} | {1e3 * r.t_cap:.0f} | {1e3 * r.t_alg_mean:.1f} / "
             f"{1e3 * r.t_alg_max:.1f} | {1e3 * r.t_3d_mean:.1f} / {1e3 * r.t_3d_max:.1f} | "
             f"{1e3 * r.t_adj:.0f} | {r.frames_processed} of {r.frames_offered} | "
             f"{1e3 * r.latency_mean:.0f} | {1e3 * r.latency_max:.0f} | {1e3 * r.s_h:.0f} | "
-            f"{paper[0]} ms / {paper[1]} mm |")
+            f"{paper} |")
     return "\n".join(lines) + "\n"
 
 
@@ -249,7 +250,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     weights = None
     if args.weights_dir:
-        weights = {m: Path(args.weights_dir) / f"{m.value}.pt" for m in Method}
+        weights = {m: Path(args.weights_dir) / f"{m.value}.pt" for m in Method
+                   if not m.pretrained}  # the real-world models: always the packaged ones
     sim_time = 0.5 if args.quick else args.sim_time
     results = run(methods=args.methods, sim_time=sim_time,
                   frames=2 if args.quick else 10, t_cap=args.t_cap, t_adj=args.t_adj,

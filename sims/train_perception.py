@@ -27,7 +27,7 @@ import torch
 
 from hrsf_drake.perception import dataset as dataset_io
 from hrsf_drake.perception import training
-from hrsf_drake.perception.methods import Method
+from hrsf_drake.perception.methods import PAPER_METHODS, Method
 from hrsf_drake.perception.networks import (
     DEFAULT_DECODER, DEFAULT_FINE, DEFAULT_WIDTHS, count_parameters)
 from hrsf_drake.perception.weights import file_size_mb, load_model, save_model, weights_dir
@@ -53,7 +53,7 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
         progress=print) -> list[MethodResult]:
     data = Path(data)
     out = Path(out) if out is not None else weights_dir()
-    methods = methods or list(Method)
+    methods = methods or list(PAPER_METHODS)  # the real-world methods are not trained here
     meta = dataset_io.read_meta(data)
     train_files, val_files = dataset_io.split_shards(dataset_io.shard_files(data),
                                                      validation_fraction)
@@ -134,7 +134,7 @@ def _write_summary(out: Path) -> None:
     """training_summary.json and .md from the metadata of every weights file in `out` (so that runs
     that train different methods into one folder give one consistent summary)."""
     methods = {}
-    for method in Method:
+    for method in PAPER_METHODS:
         path = out / f"{method.value}.pt"
         if not path.is_file():
             continue
@@ -165,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--data", required=True, help="dataset folder of sims/render_dataset.py")
     parser.add_argument("--out", default=None, help="weights folder (default: models/perception)")
     parser.add_argument("--methods", nargs="+", type=Method.parse, default=None,
-                        help=f"methods to train (default: all of {[m.value for m in Method]})")
+                        help=f"methods to train (default: all of {[m.value for m in PAPER_METHODS]})")
     parser.add_argument("--time_budget", type=float, default=900.0,
                         help="training seconds per method (default: %(default)s)")
     parser.add_argument("--seed", type=int, default=0)

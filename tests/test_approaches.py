@@ -4,7 +4,7 @@ import pytest
 
 from hrsf_drake.diagrams import approaches
 from hrsf_drake.diagrams.approach_base import Approach
-from hrsf_drake.perception.methods import Method
+from hrsf_drake.perception.methods import PAPER_METHODS, Method
 from hrsf_drake.safety_methods import SafetyKind
 
 
@@ -19,7 +19,7 @@ def test_every_name_is_unique_and_parses_to_its_own_approach():
 
 def test_the_default_study_is_the_oracles_then_the_scanner_no_safety_and_the_physical_limit():
     assert approaches.DEFAULT_METHODS == tuple(
-        [f"oracle_{m.value}" for m in Method] + ["laser_scanner", "no_safety", "human_absent"])
+        [f"oracle_{m.value}" for m in PAPER_METHODS] + ["laser_scanner", "no_safety", "human_absent"])
     assert approaches.MODEL_METHODS == tuple(m.value for m in Method)
     assert approaches.all_method_names()[-1] == SafetyKind.OFF.value
 
@@ -45,4 +45,4 @@ def test_only_sensor_approaches_declare_more_than_t_adj():
         approaches.parse_method(name), scenario) for name in approaches.all_method_names()}
     assert sensing["no_safety"] == sensing["safety_off"] == sensing["human_absent"] == t_adj
     assert sensing["laser_scanner"] == pytest.approx(scenario.scanner.response_time + t_adj)
-    assert all(sensing[f"oracle_{m.value}"] > t_adj for m in Method)
+    assert all(sensing[f"oracle_{m.value}"] > t_adj for m in PAPER_METHODS)

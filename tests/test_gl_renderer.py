@@ -23,7 +23,7 @@ import pytest
 from hrsf_drake.camera_config import CameraConfig
 from hrsf_drake.perception import evaluation
 from hrsf_drake.perception.inference import PerceptionMethod
-from hrsf_drake.perception.methods import Method
+from hrsf_drake.perception.methods import PAPER_METHODS
 
 RENDER = r"""
 import sys
@@ -90,7 +90,7 @@ def test_gl_and_vtk_images_of_a_frame_agree(frames):
         assert np.mean(data[f"vtk_{i}_known_mask"] == data[f"gl_{i}_known_mask"]) > 0.999
 
 
-@pytest.mark.parametrize("method", list(Method), ids=lambda m: m.value)
+@pytest.mark.parametrize("method", PAPER_METHODS, ids=lambda m: m.value)
 def test_the_networks_are_as_accurate_on_gl_images_as_on_vtk_images(method, frames):
     from test_perception_models import _within_tolerance
 

@@ -19,7 +19,7 @@ from hrsf_drake import ssm
 from hrsf_drake.body_regions import BodyRegion
 from hrsf_drake.paper_tables import load_paper_reference
 from hrsf_drake.perception import evaluation
-from hrsf_drake.perception.methods import PAPER_PRESETS, Method
+from hrsf_drake.perception.methods import PAPER_METHODS, PAPER_PRESETS, Method
 from hrsf_drake.speed_presets import PAPER_TABLE_MM_S
 
 paper_tables = load_sim("paper_tables")
@@ -106,7 +106,7 @@ def test_every_table_shows_its_inputs(inputs, tmp_path):
     assert row[3:5] == ["305", "488"]  # the paper's
 
     report = json.loads(inputs["accuracy"].read_text())["report"]
-    for method in Method:
+    for method in PAPER_METHODS:
         bounds = [f"{1000 * report[method.value]['overall'][f'd{a}_bound']:.0f}" for a in "xyz"]
         row = _row(document, "tab:overall_prediction_error_estimation", method.title)
         assert row[1:4] == bounds
@@ -243,12 +243,12 @@ def test_the_transcription_matches_the_tex():
     for row in paper["cycle"]["t_cycle_s"].values():
         assert f"{row['title']} & {row['mean']:.2f} $\\pm$ {row['std']:.2f}" in block
     block = text(paper["sep_distance"])
-    for method in Method:
+    for method in PAPER_METHODS:
         latency = round(1000 * PAPER_PRESETS[method].max_latency)
         s_h = paper["sep_distance"]["s_h_mm"][method.value]
         assert re.search(rf"{method.title} & {latency} & {{?{s_h}}}?", block), method
     block = text(paper["overall_prediction_error_estimation"])
-    for method in Method:
+    for method in PAPER_METHODS:
         x, y, z = (round(1000 * b) for b in PAPER_PRESETS[method].error_bound)
         assert f"{method.title} & {x} & {y} & {z}" in block
     block = text(paper["velocity_body"])

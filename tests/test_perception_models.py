@@ -24,7 +24,7 @@ from hrsf_drake.diagrams.perception import add_perception
 from hrsf_drake.diagrams.render_scene import RenderScene
 from hrsf_drake.perception import evaluation, weights
 from hrsf_drake.perception.inference import PerceptionMethod
-from hrsf_drake.perception.methods import Method
+from hrsf_drake.perception.methods import PAPER_METHODS, Method
 from hrsf_drake.perception.networks import PerceptionNet
 from hrsf_drake.perception.scene_sampling import IIWA_HOME, SceneSample, WorkerSample
 from hrsf_drake.perception.types import PerceptionStatus
@@ -87,7 +87,7 @@ def _within_tolerance(method: Method, runner: PerceptionMethod, frames) -> tuple
     return True, ""
 
 
-@pytest.mark.parametrize("method", list(Method), ids=lambda m: m.value)
+@pytest.mark.parametrize("method", PAPER_METHODS, ids=lambda m: m.value)
 def test_trained_method_finds_the_worker_and_an_untrained_one_does_not(method, frames):
     scene, rendered = frames
     model = weights.load_model(method=method)
@@ -105,7 +105,7 @@ def test_trained_method_finds_the_worker_and_an_untrained_one_does_not(method, f
 
 def test_committed_weights_are_small_and_documented():
     total = 0.0
-    for method in Method:
+    for method in PAPER_METHODS:
         path = weights.default_weights_path(method)
         model = weights.load_model(path, method)
         size = weights.file_size_mb(path)
@@ -284,7 +284,7 @@ def _denormals_flushed_here() -> bool:
     return float(np.float32(1e-39) * np.float32(1.0)) == 0.0
 
 
-@pytest.mark.parametrize("method", list(Method), ids=lambda m: m.value)
+@pytest.mark.parametrize("method", PAPER_METHODS, ids=lambda m: m.value)
 def test_onnxruntime_matches_torch_on_rendered_frames(method, frames):
     from hrsf_drake.perception import networks, onnx_backend
 

@@ -9,6 +9,10 @@ pose solution, detecting on every frame (no tracking between frames, so every fr
    8, 16, 32, 32, 32, fixed anchor size, two anchors per layer and cell); boxes and 4 keypoints
    decoded against them (`tensors_to_detections_calculator.cc`, scale 224, sigmoid score clipped at
    100, threshold 0.5); weighted non-maximum suppression at IoU 0.3; the letterbox removed.
+   Beyond mediapipe: where the whole image shows nobody, the detector runs again on overlapping
+   squares of the image's shorter side (`detection_tiles`), in which a far person is larger (on
+   40 rendered frames of the cell with a person of at least 800 pixels, seed 7: found in 25
+   without the tiles, 33 with them).
 2. Region of interest (`pose_detection_to_roi.pbtxt`): centred on keypoint 0 (the hips' centre),
    side 2 x its distance to keypoint 1, rotated so that keypoint 1 lies straight above keypoint 0
    (target angle 90 degrees), scaled by 1.25 and squared on its long side.
@@ -139,12 +143,14 @@ class Pose:
                               borderMode=cv2.BORDER_CONSTANT, borderValue=0)
 
 
-def _letterbox(color: np.ndarray, size: int) -> tuple[np.ndarray, float, np.ndarray]:
-    """The image centred in a zero-bordered square and resized to size x size; the scale (square
-    px per input px) and the square's origin in input pixels."""
+def _letterbox(color: np.ndarray, size: int, origin=None, side=None
+               ) -> tuple[np.ndarray, float, np.ndarray]:
+    """The square of `side` px at `origin` (x, y; default: the whole image centred in a square)
+    zero-bordered and resized to size x size; the scale (square px per input px) and the origin."""
     h, w = color.shape[:2]
-    side = max(h, w)
-    origin = np.array([(w - side) / 2.0, (h - side) / 2.0])
+    side = max(h, w) if side is None else side
+    origin = (np.array([(w - side) / 2.0, (h - side) / 2.0]) if origin is None
+              else np.asarray(origin, float))
     scale = size / side
     M = np.array([[scale, 0.0, -origin[0] * scale], [0.0, scale, -origin[1] * scale]])
     return cv2.warpAffine(color, M, (size, size), flags=cv2.INTER_LINEAR,
@@ -213,6 +219,17 @@ def detection_roi(detection: PoseDetection) -> Roi:
     return Roi(np.asarray(start, float), size, angle)
 
 
+def detection_tiles(shape: tuple[int, int]) -> list[tuple[float, float]]:
+    """Origins (x, y) of the squares of the shorter side that cover an image of `shape` (H, W),
+    overlapping evenly, for people too small for the detector in the whole image (a 424 x 240
+    frame: three 240 px squares, each seen 1.8 x larger than in the whole frame)."""
+    h, w = shape
+    side = min(h, w)
+    count = math.ceil(max(h, w) / side) + 1
+    steps = np.linspace(0, max(h, w) - side, count)
+    return [(float(s), 0.0) if w >= h else (0.0, float(s)) for s in steps]
+
+
 def _sigmoid(z: np.ndarray) -> np.ndarray:
     return 1.0 / (1.0 + np.exp(-np.clip(z.astype(np.float64), -60.0, 60.0)))
 
@@ -224,9 +241,19 @@ class BlazePose:
         self.detector = litert_models.load_interpreter(DETECTOR_FILE, folder, threads)
         self.landmarker = litert_models.load_interpreter(LANDMARK_FILE, folder, threads)
 
-    def detect(self, color: np.ndarray) -> list[PoseDetection]:
-        """The people the detector finds in an RGB uint8 image, best first."""
-        square, scale, origin = _letterbox(color, DETECTOR_SIZE)
+    def detect(self, color: np.ndarray, tiles: bool = True) -> list[PoseDetection]:
+        """The people the detector finds in an RGB uint8 image, best first: in the whole image,
+        else (`tiles`) in overlapping squares of the image's shorter side (`detection_tiles`)."""
+        found = self._detect_square(color, None, None)
+        if found or not tiles:
+            return found
+        side = min(color.shape[:2])
+        for origin in detection_tiles(color.shape[:2]):
+            found += self._detect_square(color, origin, side)
+        return sorted(found, key=lambda d: -d.score)
+
+    def _detect_square(self, color, origin, side) -> list[PoseDetection]:
+        square, scale, origin = _letterbox(color, DETECTOR_SIZE, origin, side)
         x = square.astype(np.float32)[None] / np.float32(127.5) - np.float32(1.0)
         boxes, scores = self.detector.run(x, ("Identity", "Identity_1"))
         return decode_detections(boxes[0], scores[0], scale, origin)

@@ -237,6 +237,15 @@ def markdown_tables(report: dict) -> str:
 ERROR_SAMPLES_FORMAT = "hrsf_drake.accuracy_errors/1"
 
 
+def error_samples_file(report: dict, comparisons: list[Comparison], *, seed: int,
+                       frames_per_cell: int) -> dict:
+    """The content of `models/perception/accuracy_errors.json` (`error_model` reads it): the
+    overall summaries and the per-frame errors (`error_samples`) of an accuracy study."""
+    return {"format": ERROR_SAMPLES_FORMAT, "seed": seed, "frames_per_cell": frames_per_cell,
+            "report_overall": {m: r["overall"] for m, r in report.items()},
+            "methods": error_samples(comparisons)}
+
+
 def error_samples(comparisons: list[Comparison]) -> dict:
     """The per-frame errors of the successful comparisons, for drawing errors and quantiles:
     method -> target -> {"error_mm": [[dx, dy, dz], ...] (predicted - true, camera axes, 0.1 mm),

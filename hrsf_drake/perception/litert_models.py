@@ -31,6 +31,13 @@ INPUT_SHAPES = {
     "pose_landmark_full.tflite": (1, 256, 256, 3),
     "selfie_segmentation.tflite": (1, 256, 256, 3),
 }
+# The outputs read, by name, with their shapes.
+OUTPUT_SHAPES = {
+    "pose_detection.tflite": {"Identity": (1, 2254, 12), "Identity_1": (1, 2254, 1)},
+    "pose_landmark_full.tflite": {"Identity": (1, 195), "Identity_1": (1, 1),
+                                  "Identity_2": (1, 256, 256, 1)},
+    "selfie_segmentation.tflite": {"activation_10": (1, 256, 256, 1)},
+}
 
 
 class RealWorldModelError(RuntimeError):
@@ -61,8 +68,8 @@ def load_interpreter(name: str, folder=None, threads: int | None = 2) -> LiteRtM
 
     Raises:
         RealWorldModelError: the file is missing, unreadable, not the packaged file (its SHA-256
-            differs), not a TFLite model, or its input is not the expected shape; or ai-edge-litert
-            is not installed.
+            differs), not a TFLite model, or its input or outputs are not the expected ones; or
+            ai-edge-litert is not installed.
     """
     packaged = folder is None
     path = (models_folder() if packaged else Path(folder)) / name
@@ -86,8 +93,14 @@ def load_interpreter(name: str, folder=None, threads: int | None = 2) -> LiteRtM
     except (ValueError, RuntimeError) as e:
         raise RealWorldModelError(f"{path} is not a valid TFLite model: {e}") from None
     shape = tuple(int(s) for s in interpreter.get_input_details()[0]["shape"])
+    outputs = {d["name"]: tuple(int(s) for s in d["shape"])
+               for d in interpreter.get_output_details()}
     expected = INPUT_SHAPES.get(name)
     if expected is not None and shape != expected:
         raise RealWorldModelError(f"{path}: input shape {shape}, expected {expected}: not the "
                                   f"model {name}")
+    for output, expected in OUTPUT_SHAPES.get(name, {}).items():
+        if outputs.get(output) != expected:
+            raise RealWorldModelError(f"{path}: output {output!r} is {outputs.get(output)}, "
+                                      f"expected {expected}: not the model {name}")
     return LiteRtModel(path, interpreter)

@@ -3,9 +3,11 @@ trained on real people; `blazepose`, `selfie`) as this project's 2D results.
 
 `RealWorldNet` runs on one RGB image and gives a `RealWorldResult`: the pose (or None) and, where
 asked, the person probability: BlazePose's own segmentation inside its ROI where it found a person
-(mediapipe's pose segmentation; on the rendered frames at 3-4 m it overlaps the truth far better
-than the selfie model on the whole frame, which is made for people near the camera), else the selfie
-segmentation of the whole frame, so that a person the pose detector misses can still be seen.
+(mediapipe's pose segmentation), else nothing. The selfie segmentation of the whole frame can fill
+in where BlazePose finds nobody (`selfie_fallback`), but it is off by default: on 45 rendered frames
+of the cell (seed 7), BlazePose's segmentation overlapped the true mask at IoU 0.8-0.99 wherever it
+found the person, while the selfie model, made for one person near the camera, gave IoU 0.0-0.4 on
+most frames the pose missed and labelled the robot arm as a person on several of them.
 
 The mapping to this project:
 
@@ -93,16 +95,17 @@ class RealWorldResult:
 
 
 class RealWorldNet:
-    """BlazePose, and the segmentation where `wants_mask`, on one RGB uint8 image."""
+    """BlazePose, and the segmentation where `wants_mask`, on one RGB uint8 image; the selfie
+    segmentation where BlazePose finds nobody if `selfie_fallback`. Models load per thread count."""
 
-    def __init__(self, folder=None, wants_mask: bool = True):
+    def __init__(self, folder=None, wants_mask: bool = True, selfie_fallback: bool = False):
         self.folder = folder
         self.wants_mask = wants_mask
+        self.selfie_fallback = selfie_fallback
         self._pose: dict[int | None, BlazePose] = {}
         self._selfie: dict[int | None, SelfieSegmentation] = {}
         self.pose_model(None)  # load now: a bad file fails at load time, not on the first frame
-        if wants_mask:
-            self.selfie_model(None)
+        self.selfie_model(None)
 
     def pose_model(self, threads: int | None) -> BlazePose:
         if threads not in self._pose:
@@ -118,9 +121,11 @@ class RealWorldNet:
         pose = self.pose_model(threads)(color)
         if not self.wants_mask:
             return RealWorldResult(pose, None)
-        prob = (pose.mask_prob(color.shape[:2]) if pose is not None
-                else self.selfie_model(threads)(color))
-        return RealWorldResult(pose, prob)
+        if pose is not None:
+            return RealWorldResult(pose, pose.mask_prob(color.shape[:2]))
+        if self.selfie_fallback:
+            return RealWorldResult(None, self.selfie_model(threads)(color))
+        return RealWorldResult(None, np.zeros(color.shape[:2], np.float32))
 
 
 def _point(pose: Pose, name: str) -> tuple[np.ndarray, float]:

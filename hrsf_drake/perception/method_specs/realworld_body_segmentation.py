@@ -1,6 +1,6 @@
 """Real-world human body segmentation: the person mask of mediapipe's models (BlazePose's
-segmentation around the person it finds, else the selfie segmentation of the frame), its main
-blob's box as the person box; one whole-body point as `body_segmentation`."""
+segmentation around the person it finds; `realworld.RealWorldNet`), its main blobs' box as the
+person box; one whole-body point as `body_segmentation`."""
 
 from __future__ import annotations
 
