@@ -88,7 +88,7 @@ class AccuracyResult:
 def run(*, frames_per_cell: int = 20, seed: int = DEFAULT_SEED, methods: list[Method] | None = None,
         camera: CameraConfig | None = None, weights: dict[Method, Path] | None = None,
         bins=evaluation.DISTANCE_BINS, threads: int = 2, out: str | Path | None = None,
-        errors: bool = False, progress=print) -> AccuracyResult:
+        write_errors: bool = False, progress=print) -> AccuracyResult:
     camera = camera or default_camera()
     methods = methods or list(Method)
     weights = weights or {}
@@ -134,7 +134,7 @@ def run(*, frames_per_cell: int = 20, seed: int = DEFAULT_SEED, methods: list[Me
                 "definitions": evaluation.__doc__, "report": report}
         files.append(out / "accuracy.json")
         files[-1].write_text(json.dumps(data, indent=1, allow_nan=True))
-        if errors:  # the per-frame errors, as sims/perception_errors.py writes them
+        if write_errors:  # the per-frame errors, as sims/perception_errors.py writes them
             files.append(out / "accuracy_errors.json")
             files[-1].write_text(json.dumps(evaluation.error_samples_file(
                 report, comparisons, seed=seed, frames_per_cell=frames_per_cell),
@@ -177,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
     result = run(frames_per_cell=1 if args.quick else args.frames, seed=args.seed,
                  methods=args.methods, camera=camera, weights=weights, threads=args.threads,
                  bins=QUICK_BINS if args.quick else evaluation.DISTANCE_BINS, out=args.out,
-                 errors=args.errors)
+                 write_errors=args.errors)
     print(evaluation.markdown_tables(result.report).split("\n\n### Error by distance")[0])
     print("wrote", ", ".join(str(f) for f in result.files))
     return 0

@@ -31,7 +31,8 @@ def run(*, accuracy: str | Path, latency: str | Path, out: str | Path | None = N
             timing = latency_data["methods"][method.value]
         except KeyError:
             raise ValueError(f"{method.value} is missing from {accuracy} or {latency}: run both "
-                             "studies for all four methods") from None
+                             "studies for every method (or merge a method's rows in with "
+                             "sims/perception_merge.py)") from None
         if "dx_bound" not in overall:
             raise ValueError(f"{method.value}: the accuracy study has no successful prediction")
         methods[method.value] = {

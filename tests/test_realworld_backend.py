@@ -233,4 +233,5 @@ def test_a_missing_or_broken_model_file_is_named(tmp_path, monkeypatch):
 def test_the_real_world_methods_have_measured_presets():
     presets = load_measured_presets()
     for method in REAL_WORLD_METHODS:
-        assert presets[method].max_latency > 0.05 and all(b > 0 for b in presets[method].error_bound)
+        preset = presets[method]
+        assert preset.max_latency > 0.05 and all(b > 0 for b in preset.error_bound)

@@ -95,7 +95,7 @@ _ANCHORS = ssd_anchors()
 
 @dataclasses.dataclass(frozen=True)
 class PoseDetection:
-    """One detected person: a box (x0, y0, x1, y1) and the detector's 4 keypoints in image pixels."""
+    """One detected person: a box (x0, y0, x1, y1) and the detector's 4 keypoints, image px."""
 
     box: np.ndarray
     keypoints: np.ndarray  # 4 x 2: hips' centre, body size and rotation, shoulders', head size

@@ -49,7 +49,7 @@ def models_folder() -> Path:
 
 
 class LiteRtModel:
-    """One `.tflite` model in a LiteRT interpreter; `run` takes the input, returns outputs by name."""
+    """One `.tflite` model in a LiteRT interpreter; `run` takes the input, gives outputs by name."""
 
     def __init__(self, path: Path, interpreter):
         self.path = path

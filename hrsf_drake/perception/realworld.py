@@ -5,9 +5,10 @@ trained on real people; `blazepose`, `selfie`) as this project's 2D results.
 asked, the person probability: BlazePose's own segmentation inside its ROI where it found a person
 (mediapipe's pose segmentation), else nothing. The selfie segmentation of the whole frame can fill
 in where BlazePose finds nobody (`selfie_fallback`), but it is off by default: on 45 rendered frames
-of the cell (seed 7), BlazePose's segmentation overlapped the true mask at IoU 0.8-0.99 wherever it
-found the person, while the selfie model, made for one person near the camera, gave IoU 0.0-0.4 on
-most frames the pose missed and labelled the robot arm as a person on several of them.
+of the cell (seed 7), BlazePose's segmentation overlapped the true mask at IoU above 0.8 on 24 of
+the 26 frames where it found the person, while the selfie model, made for one person near the
+camera, gave IoU 0.0-0.4 on most frames the pose missed and labelled the robot arm as a person on
+several of them.
 
 The mapping to this project:
 
@@ -72,7 +73,8 @@ LIMBS = (
     ("right_shoulder", "right_elbow", BodyRegion.UPPER_ARMS),
     ("left_elbow", "left_wrist", BodyRegion.LOWER_ARMS),
     ("right_elbow", "right_wrist", BodyRegion.LOWER_ARMS),
-    ("left_wrist", "left_index", BodyRegion.HANDS), ("right_wrist", "right_index", BodyRegion.HANDS),
+    ("left_wrist", "left_index", BodyRegion.HANDS),
+    ("right_wrist", "right_index", BodyRegion.HANDS),
     ("left_hip", "left_knee", BodyRegion.THIGHS), ("right_hip", "right_knee", BodyRegion.THIGHS),
     ("left_knee", "left_ankle", BodyRegion.LOWER_LEGS),
     ("right_knee", "right_ankle", BodyRegion.LOWER_LEGS),
@@ -182,7 +184,8 @@ def part_map(pose: Pose, mask: np.ndarray) -> np.ndarray:
                 torso[spine_t[mine] < limit] = index[part]
             if region == "shoulders":
                 t = params[i][mine]
-                torso[(t < SHOULDER_END) | (t > 1 - SHOULDER_END)] = index[BodyRegion.BACK_SHOULDERS]
+                ends = (t < SHOULDER_END) | (t > 1 - SHOULDER_END)
+                torso[ends] = index[BodyRegion.BACK_SHOULDERS]
             labels[mine] = torso
         else:
             labels[mine] = index[region]
