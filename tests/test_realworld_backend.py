@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import hrsf_drake.perception  # noqa: F401  (sets the OpenMP wait policy before torch loads)
 
+import json
 import math
 import shutil
 import socket
@@ -13,6 +14,7 @@ import cv2
 import numpy as np
 import pytest
 
+from hrsf_drake import model_paths
 from hrsf_drake.camera_config import CameraConfig
 from hrsf_drake.diagrams.render_scene import RenderScene
 from hrsf_drake.perception import blazepose, evaluation, litert_models, realworld, weights
@@ -235,3 +237,30 @@ def test_the_real_world_methods_have_measured_presets():
     for method in REAL_WORLD_METHODS:
         preset = presets[method]
         assert preset.max_latency > 0.05 and all(b > 0 for b in preset.error_bound)
+
+
+def test_merging_new_methods_keeps_the_other_rows_and_refuses_other_settings(tmp_path):
+    from conftest import load_sim
+
+    merge = load_sim("perception_merge")
+    committed = model_paths.models_dir() / "perception"
+    into, new = tmp_path / "into", tmp_path / "new"
+    into.mkdir()
+    new.mkdir()
+    old = json.loads((committed / "latency.json").read_text())
+    shutil.copy(committed / "latency.json", into)
+    row = dict(old["methods"]["realworld_pose_estimation"], latency_max=9.5)
+    fresh = dict(old, methods={"realworld_pose_estimation": row},
+                 inference_benchmark={"realworld_pose_estimation": {}})
+    (new / "latency.json").write_text(json.dumps(fresh))
+    merge.run(new, into)
+    merged = json.loads((into / "latency.json").read_text())
+    assert list(merged["methods"]) == [m.value for m in Method]
+    assert merged["methods"]["realworld_pose_estimation"]["latency_max"] == 9.5
+    for name, value in old["methods"].items():
+        if name != "realworld_pose_estimation":
+            assert merged["methods"][name] == value
+    assert "| 9500 |" in (into / "latency.md").read_text()
+    (new / "latency.json").write_text(json.dumps(dict(fresh, sim_time=1.0)))
+    with pytest.raises(ValueError, match="latency.json: sim_time differs"):
+        merge.run(new, into)
