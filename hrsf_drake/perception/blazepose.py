@@ -19,9 +19,12 @@ pose solution, detecting on every frame (no tracking between frames, so every fr
 3. Landmark model (`pose_landmark_by_roi_cpu.pbtxt`): the rotated ROI cropped to 256 x 256 (values
    in [0, 1]); 39 landmarks (x, y, z, visibility, presence; the first 33 are the body's) in crop
    pixels, visibility and presence through a sigmoid, the pose flag a probability (a person is
-   there at >= 0.5); projected back into the image through the ROI's rotation.
+   there at >= 0.5); each landmark refined to the sigmoid-weighted mean of its heat map's 7 x 7
+   cells around it where their peak is at least 0.5 (`refine_from_heatmap`, as
+   `refine_landmarks_from_heatmap_calculator.cc`); projected back into the image through the ROI's
+   rotation.
 
-mediapipe's heat-map refinement of the landmarks and its temporal filters are left out.
+mediapipe's tracking from frame to frame and its temporal filters are left out.
 
 Plain numpy and OpenCV, plus `ai_edge_litert` (imported when a model is loaded).
 """
@@ -50,7 +53,10 @@ MIN_DETECTION_SCORE = 0.5
 NMS_IOU = 0.3
 # pose_detection_to_roi.pbtxt
 ROI_SCALE = 1.25
+# tensors_to_pose_landmarks_and_segmentation.pbtxt
 POSE_FLAG_THRESHOLD = 0.5
+HEATMAP_KERNEL = 7
+HEATMAP_MIN_CONFIDENCE = 0.5
 
 # BlazePose's 33 landmarks (mediapipe's PoseLandmark), left and right of the person.
 LANDMARK_NAMES = (
@@ -230,6 +236,28 @@ def detection_tiles(shape: tuple[int, int]) -> list[tuple[float, float]]:
     return [(float(s), 0.0) if w >= h else (0.0, float(s)) for s in steps]
 
 
+def refine_from_heatmap(xy: np.ndarray, heatmap: np.ndarray, kernel: int = HEATMAP_KERNEL,
+                        min_confidence: float = HEATMAP_MIN_CONFIDENCE) -> np.ndarray:
+    """Landmarks xy (N x 2, normalised to the crop) refined by their heat maps (h x w x >= N
+    logits): the sigmoid-weighted mean cell of the kernel x kernel cells around each, where the
+    largest weight there is at least `min_confidence` (a landmark off the map stays)."""
+    h, w = heatmap.shape[:2]
+    out = np.array(xy, dtype=float)
+    half = (kernel - 1) // 2
+    for i, (x, y) in enumerate(xy):
+        col, row = int(x * w), int(y * h)  # truncation, as the C++ int conversion
+        if not (0 <= col < w and 0 <= row < h) or not (np.isfinite(x) and np.isfinite(y)):
+            continue
+        r0, r1 = max(0, row - half), min(h, row + half + 1)
+        c0, c1 = max(0, col - half), min(w, col + half + 1)
+        weight = _sigmoid(heatmap[r0:r1, c0:c1, i])
+        total = weight.sum()
+        if weight.max() >= min_confidence and total > 0:
+            rows, cols = np.mgrid[r0:r1, c0:c1]
+            out[i] = [(weight * cols).sum() / w / total, (weight * rows).sum() / h / total]
+    return out
+
+
 def _sigmoid(z: np.ndarray) -> np.ndarray:
     return 1.0 / (1.0 + np.exp(-np.clip(z.astype(np.float64), -60.0, 60.0)))
 
@@ -266,9 +294,11 @@ class BlazePose:
                               flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                               borderMode=cv2.BORDER_CONSTANT, borderValue=0)
         x = crop.astype(np.float32)[None] / np.float32(255.0)
-        raw, flag, seg = self.landmarker.run(x, ("Identity", "Identity_1", "Identity_2"))
+        raw, flag, seg, heat = self.landmarker.run(
+            x, ("Identity", "Identity_1", "Identity_2", "Identity_3"))
         raw = raw.reshape(-1, 5)[:NUM_LANDMARKS]
-        uv = raw[:, :2] @ M[:, :2].T + M[:, 2]
+        xy = refine_from_heatmap(raw[:, :2] / LANDMARK_SIZE, heat[0]) * LANDMARK_SIZE
+        uv = xy @ M[:, :2].T + M[:, 2]
         return Pose(uv, _sigmoid(raw[:, 3]), _sigmoid(raw[:, 4]), float(np.ravel(flag)[0]),
                     detection, roi, _sigmoid(seg[0, :, :, 0]).astype(np.float32))
 

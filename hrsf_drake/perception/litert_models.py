@@ -35,7 +35,7 @@ INPUT_SHAPES = {
 OUTPUT_SHAPES = {
     "pose_detection.tflite": {"Identity": (1, 2254, 12), "Identity_1": (1, 2254, 1)},
     "pose_landmark_full.tflite": {"Identity": (1, 195), "Identity_1": (1, 1),
-                                  "Identity_2": (1, 256, 256, 1)},
+                                  "Identity_2": (1, 256, 256, 1), "Identity_3": (1, 64, 64, 39)},
     "selfie_segmentation.tflite": {"activation_10": (1, 256, 256, 1)},
 }
 
