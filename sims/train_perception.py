@@ -10,6 +10,8 @@ scored on the held-out frames: AP50 (boxes), mask IoU, PCK (keypoints), per-regi
 
     python sims/train_perception.py --data data/perception/train --time_budget 900 --seed 0
     python sims/train_perception.py --data data/perception/train --methods pose_estimation
+    python sims/train_perception.py --data data/perception/train --time_budget 7200 \
+        --checkpoint_dir data/perception/checkpoints   # stop it any time; the same command resumes
 """
 
 from __future__ import annotations
@@ -50,6 +52,8 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
         validation_fraction: float = 0.1, max_validation_frames: int = 600,
         max_train_frames: int | None = None, command: str | None = None,
         init_dir: str | Path | None = None, learning_rate: float = 3e-3,
+        background_probability: float = 0.0, person_texture_probability: float = 0.0,
+        checkpoint_dir: str | Path | None = None, checkpoint_every: float = 120.0,
         progress=print) -> list[MethodResult]:
     data = Path(data)
     out = Path(out) if out is not None else weights_dir()
@@ -80,7 +84,11 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
             method=method, time_budget=time_budget, batch_size=batch_size, seed=seed,
             threads=threads, validation_fraction=validation_fraction,
             crop_size=training.DENSE_CROP if method.spec.trains_on_windows else None,
-            learning_rate=learning_rate)
+            learning_rate=learning_rate, background_probability=background_probability,
+            person_texture_probability=person_texture_probability,
+            checkpoint=(Path(checkpoint_dir) / f"{method.value}.ckpt"
+                        if checkpoint_dir is not None else None),
+            checkpoint_every=checkpoint_every)
         init = None
         if init_dir is not None:
             start = load_model(Path(init_dir) / f"{method.value}.pt", method)
@@ -103,7 +111,10 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
                          "seconds": round(trained.seconds, 1), "final_loss": trained.final_loss,
                          "batch_size": batch_size, "learning_rate": config.learning_rate,
                          "crop_size": list(config.crop_size) if config.crop_size else None,
-                         "threads": threads, "loss_log": trained.loss_log[::max(1, len(
+                         "threads": threads,
+                         "background_probability": background_probability,
+                         "person_texture_probability": person_texture_probability,
+                         "loss_log": trained.loss_log[::max(1, len(
                              trained.loss_log) // 40)]},
             "input_size": [int(width), int(height)],
             "intrinsics": [float(v) for v in intrinsics],
@@ -176,6 +187,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--init_dir", default=None,
                         help="start each network from the weights in this folder (a second round)")
     parser.add_argument("--learning_rate", type=float, default=3e-3)
+    parser.add_argument("--background_probability", type=float, default=0.0,
+                        help="share of frames whose background is replaced by a procedural "
+                             "texture (default: %(default)s)")
+    parser.add_argument("--person_texture_probability", type=float, default=0.0,
+                        help="share of frames whose person is modulated by a texture "
+                             "(default: %(default)s)")
+    parser.add_argument("--checkpoint_dir", default=None,
+                        help="save each method's training state here every --checkpoint_every "
+                             "s and resume from it when present (a budget across several runs)")
+    parser.add_argument("--checkpoint_every", type=float, default=120.0)
     parser.add_argument("--quick", action="store_true",
                         help="a few seconds per method on at most 16 frames, for tests")
     args = parser.parse_args(argv)
@@ -187,7 +208,11 @@ def main(argv: list[str] | None = None) -> int:
     results = run(data=args.data, out=args.out, methods=args.methods, seed=args.seed,
                   batch_size=args.batch_size, threads=args.threads,
                   validation_fraction=args.validation_fraction, command=command,
-                  init_dir=args.init_dir, learning_rate=args.learning_rate, **kwargs)
+                  init_dir=args.init_dir, learning_rate=args.learning_rate,
+                  background_probability=args.background_probability,
+                  person_texture_probability=args.person_texture_probability,
+                  checkpoint_dir=args.checkpoint_dir, checkpoint_every=args.checkpoint_every,
+                  **kwargs)
     for r in results:
         print(f"{r.method.value}: {json.dumps(_headline(r.validation))}")
     return 0

@@ -11,9 +11,17 @@ the time and anywhere else otherwise (`crop`): the networks are fully convolutio
 costs 40 % of a frame. A run can start from earlier weights (`init`), recorded in the metadata.
 The box detector trains on whole frames (its boxes need the whole person in view).
 
-AdamW with a linear warm-up and a cosine decay over the time budget (the schedule follows the wall
-clock, so a run ends when its budget does). Validation on held-out shards at the end gives the
-method's scores (`MethodSpec.scorer`, from `scores`).
+Domain randomisation (`domain_randomisation`) replaces the background by a procedural texture in
+`TrainConfig.background_probability` of the frames and modulates the person's colours by one in
+`TrainConfig.person_texture_probability`.
+
+AdamW with a linear warm-up and a cosine decay over the time budget (the schedule follows the
+training clock, so a run ends when its budget does). A run with `TrainConfig.checkpoint` saves its
+whole state there every `checkpoint_every` seconds of training (the network, the optimiser, the
+random generators, the clock, the log) and a run started with the same file resumes from it, so a
+budget of hours can be spent across several sessions; a checkpoint made with other settings is
+refused by name. Validation on held-out shards at the end gives the method's scores
+(`MethodSpec.scorer`, from `scores`).
 """
 
 from __future__ import annotations
@@ -29,7 +37,7 @@ import torch
 import torch.nn.functional as F
 
 from hrsf_drake.perception import dataset as dataset_io
-from hrsf_drake.perception import networks
+from hrsf_drake.perception import domain_randomisation, networks
 from hrsf_drake.perception.extraction import KEYPOINT_NAMES
 from hrsf_drake.perception.ground_truth import box_from_mask
 from hrsf_drake.perception.inference import Detector
@@ -63,6 +71,20 @@ class TrainConfig:
     # whole frames. None: whole frames (the box detector needs them).
     crop_size: tuple[int, int] | None = None
     log_every: int = 25
+    background_probability: float = 0.0
+    person_texture_probability: float = 0.0
+    # Resumable training: the checkpoint file (None: none) and its period (s of training).
+    checkpoint: Path | None = None
+    checkpoint_every: float = 120.0
+
+    def resume_key(self) -> dict:
+        """The settings a checkpoint must share with the run that resumes it."""
+        return {"method": self.method.value, "time_budget": float(self.time_budget),
+                "batch_size": self.batch_size, "learning_rate": float(self.learning_rate),
+                "weight_decay": float(self.weight_decay), "seed": self.seed,
+                "augment": self.augment, "crop_size": list(self.crop_size or ()),
+                "background_probability": float(self.background_probability),
+                "person_texture_probability": float(self.person_texture_probability)}
 
 
 @dataclasses.dataclass
@@ -160,7 +182,8 @@ def crop(rng: np.random.Generator, color: np.ndarray, parts: np.ndarray, uv: np.
 
 def make_batch(method: Method, frames: Frames, indices: np.ndarray, rng: np.random.Generator,
                do_augment: bool, generator: torch.Generator | None = None,
-               crop_size: tuple[int, int] | None = None) -> dict:
+               crop_size: tuple[int, int] | None = None, background_probability: float = 0.0,
+               person_texture_probability: float = 0.0) -> dict:
     colors, parts_list, uvs, viss, boxes = [], [], [], [], []
     for i in indices:
         color, parts = frames.color[i], frames.parts[i]
@@ -168,6 +191,9 @@ def make_batch(method: Method, frames: Frames, indices: np.ndarray, rng: np.rand
         vis = frames.kp_visible[i].copy()
         if do_augment:
             color, parts, uv, vis = augment(rng, color, parts, uv, vis)
+            color = domain_randomisation.randomise(
+                rng, color, parts, background_probability=background_probability,
+                person_probability=person_texture_probability)
         if crop_size is not None:
             color, parts, uv, vis = crop(rng, color, parts, uv, vis, crop_size)
         colors.append(color)
@@ -212,10 +238,20 @@ def _train(config: TrainConfig, frames: Frames, *, net: networks.PerceptionNet |
     optimizer = torch.optim.AdamW(net.parameters(), lr=config.learning_rate,
                                   weight_decay=config.weight_decay)
     class_weights = config.method.spec.class_weights(frames.parts)
-    start = time.perf_counter()
-    step, samples, losses, log = 0, 0, [], []
+    state = _State()
+    if config.checkpoint is not None and Path(config.checkpoint).is_file():
+        state = _resume(config, net, optimizer, rng, generator)
+        if progress:
+            progress(f"{config.method.value}: resumed {config.checkpoint} at step {state.step}, "
+                     f"{state.elapsed:.0f} of {config.time_budget:.0f} s")
+    start = time.perf_counter() - state.elapsed
+    last_save = state.elapsed
     while True:
         elapsed = time.perf_counter() - start
+        if config.checkpoint is not None and elapsed - last_save >= config.checkpoint_every:
+            state.elapsed = elapsed
+            _save_checkpoint(config, net, optimizer, rng, generator, state)
+            last_save = elapsed
         if elapsed >= config.time_budget:
             break
         fraction = elapsed / config.time_budget
@@ -225,25 +261,87 @@ def _train(config: TrainConfig, frames: Frames, *, net: networks.PerceptionNet |
             group["lr"] = max(lr, 1e-6)
         indices = rng.integers(0, len(frames), config.batch_size)
         batch = make_batch(config.method, frames, indices, rng, config.augment, generator,
-                           config.crop_size)
+                           config.crop_size, config.background_probability,
+                           config.person_texture_probability)
         out = net(batch["x"])
         loss = method_loss(config.method, out, batch, class_weights)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         torch.nn.utils.clip_grad_norm_(net.parameters(), 5.0)
         optimizer.step()
-        losses.append(float(loss.detach()))
-        step += 1
-        samples += len(indices)
-        if step % config.log_every == 0:
-            mean = float(np.mean(losses[-config.log_every:]))
-            log.append((step, time.perf_counter() - start, mean))
+        state.losses.append(float(loss.detach()))
+        state.step += 1
+        state.samples += len(indices)
+        if state.step % config.log_every == 0:
+            mean = float(np.mean(state.losses[-config.log_every:]))
+            state.log.append((state.step, time.perf_counter() - start, mean))
             if progress:
-                progress(f"{config.method.value}: step {step}, {samples} samples, "
+                progress(f"{config.method.value}: step {state.step}, {state.samples} samples, "
                          f"{time.perf_counter() - start:.0f} s, lr {lr:.2e}, loss {mean:.4f}")
+    state.elapsed = max(state.elapsed, time.perf_counter() - start)
+    if config.checkpoint is not None and last_save < config.time_budget:
+        _save_checkpoint(config, net, optimizer, rng, generator, state)
     net.eval()
-    final = float(np.mean(losses[-config.log_every:])) if losses else float("nan")
-    return TrainResult(net, step, samples, time.perf_counter() - start, final, log)
+    final = (float(np.mean(state.losses[-config.log_every:])) if state.losses
+             else float("nan"))
+    return TrainResult(net, state.step, state.samples, state.elapsed, final, state.log)
+
+
+@dataclasses.dataclass
+class _State:
+    """What a resumed run continues: its training clock (s), counters, recent losses and log."""
+    elapsed: float = 0.0
+    step: int = 0
+    samples: int = 0
+    losses: list = dataclasses.field(default_factory=list)
+    log: list = dataclasses.field(default_factory=list)
+
+
+def _save_checkpoint(config: TrainConfig, net, optimizer, rng: np.random.Generator,
+                     generator: torch.Generator, state: _State) -> None:
+    """The whole training state into `config.checkpoint`, written to a temporary file and renamed
+    (a run killed while saving leaves the previous checkpoint whole)."""
+    path = Path(config.checkpoint)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    bit_state = rng.bit_generator.state
+    payload = {
+        "key": config.resume_key(), "net": net.state_dict(), "optimizer": optimizer.state_dict(),
+        "rng": {"bit_generator": bit_state["bit_generator"],
+                "state": [str(bit_state["state"]["state"]), str(bit_state["state"]["inc"])],
+                "has_uint32": int(bit_state["has_uint32"]),
+                "uinteger": int(bit_state["uinteger"])},
+        "generator": generator.get_state(), "elapsed": float(state.elapsed),
+        "step": state.step, "samples": state.samples,
+        "losses": state.losses[-config.log_every:], "log": [list(e) for e in state.log]}
+    tmp = path.with_name(path.name + ".tmp")
+    torch.save(payload, tmp)
+    tmp.replace(path)
+
+
+def _resume(config: TrainConfig, net, optimizer, rng: np.random.Generator,
+            generator: torch.Generator) -> _State:
+    path = Path(config.checkpoint)
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as error:  # noqa: BLE001 - any unreadable file is the same error to the user
+        raise ValueError(f"checkpoint {path}: not a readable training checkpoint ({error})") \
+            from error
+    if not isinstance(payload, dict) or "key" not in payload:
+        raise ValueError(f"checkpoint {path}: not a training checkpoint (no 'key')")
+    key = config.resume_key()
+    differ = {k: (payload["key"].get(k), v) for k, v in key.items() if payload["key"].get(k) != v}
+    if differ:
+        raise ValueError(f"checkpoint {path} was made with other settings "
+                         f"(checkpoint, this run): {differ}; delete it or use the same settings")
+    net.load_state_dict(payload["net"])
+    optimizer.load_state_dict(payload["optimizer"])
+    r = payload["rng"]
+    rng.bit_generator.state = {"bit_generator": r["bit_generator"],
+                               "state": {"state": int(r["state"][0]), "inc": int(r["state"][1])},
+                               "has_uint32": r["has_uint32"], "uinteger": r["uinteger"]}
+    generator.set_state(payload["generator"])
+    return _State(elapsed=payload["elapsed"], step=payload["step"], samples=payload["samples"],
+                  losses=list(payload["losses"]), log=[tuple(e) for e in payload["log"]])
 
 
 def validate(model: LoadedModel, frames: Frames, *, threads: int = 2) -> dict:
