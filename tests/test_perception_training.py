@@ -47,6 +47,17 @@ def test_textures_are_reproducible_and_varied():
     assert means.std(axis=0).min() > 10.0
 
 
+def test_photo_textures_come_from_real_photographs_without_people():
+    assert not {"astronaut", "camera"} & set(dr.REAL_PHOTOS)  # the sim-to-real test images
+    a = dr._photo_texture(np.random.default_rng(6), 48, 80)
+    np.testing.assert_array_equal(a, dr._photo_texture(np.random.default_rng(6), 48, 80))
+    assert a.shape == (48, 80, 3) and a.std() > 3.0
+    # Every kind of texture is drawn (the first draw of `procedural_texture` picks the kind).
+    kinds = {dr.TEXTURE_KINDS[int(np.random.default_rng(s).integers(len(dr.TEXTURE_KINDS)))]
+             for s in range(40)}
+    assert kinds == set(dr.TEXTURE_KINDS)
+
+
 def test_background_replacement_keeps_the_person_and_changes_the_rest():
     rng = np.random.default_rng(3)
     color, parts = _frame(rng)

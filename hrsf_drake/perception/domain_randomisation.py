@@ -11,22 +11,65 @@ networks learn the person's shape rather than the renderer's flat shading, a tra
   folds, uneven light), keeping their outline.
 
 The textures (`procedural_texture`) are a pure function of the generator: smooth colour noise at a
-random scale, stripes at a random angle and period, or a checkerboard, each with random colours
-and a little noise. Plain numpy and OpenCV: no Drake, no torch.
+random scale, stripes at a random angle and period, a checkerboard, each with random colours, or a
+random crop of a real photograph (`REAL_PHOTOS`: scikit-image's sample images that show no person,
+all CC0 or public domain, as their docstrings in `skimage.data` say), tinted, flipped and scaled;
+each with a little noise. The photographs of people in the same packages (`skimage.data.astronaut`,
+`camera`, matplotlib's `grace_hopper.jpg`) are kept out: they are the sim-to-real test images.
+Plain numpy and OpenCV: no Drake, no torch.
 """
 
 from __future__ import annotations
 
+import functools
+
 import cv2
 import numpy as np
 
-TEXTURE_KINDS = ("noise", "stripes", "checker")
+TEXTURE_KINDS = ("noise", "stripes", "checker", "photo")
+# scikit-image sample images without a person (skimage.data.<name>(); licences in its docstrings:
+# brick, grass, gravel CC0 (cc0textures.com); coffee, chelsea CC0; rocket public domain (SpaceX);
+# hubble_deep_field public domain (NASA); coins, page, clock, moon: "no copyright restrictions").
+REAL_PHOTOS = ("brick", "grass", "gravel", "coffee", "chelsea", "rocket", "hubble_deep_field",
+               "coins", "page", "clock", "moon")
+
+
+@functools.lru_cache(maxsize=1)
+def real_photos() -> tuple[np.ndarray, ...]:
+    """The `REAL_PHOTOS` as H x W x 3 uint8 arrays (loaded once)."""
+    import skimage.data  # noqa: PLC0415 - only training needs it
+
+    photos = []
+    for name in REAL_PHOTOS:
+        image = np.asarray(getattr(skimage.data, name)())
+        if image.ndim == 2:
+            image = np.repeat(image[..., None], 3, axis=2)
+        photos.append(np.ascontiguousarray(image[..., :3], dtype=np.uint8))
+    return tuple(photos)
+
+
+def _photo_texture(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
+    photos = real_photos()
+    photo = photos[int(rng.integers(len(photos)))]
+    ph, pw = photo.shape[:2]
+    scale = rng.uniform(0.3, 1.0)
+    ch = max(8, int(min(ph, pw * height / width) * scale))
+    cw = max(8, int(ch * width / height))
+    y0, x0 = int(rng.integers(0, ph - ch + 1)), int(rng.integers(0, pw - cw + 1))
+    crop = photo[y0:y0 + ch, x0:x0 + cw]
+    if rng.random() < 0.5:
+        crop = crop[:, ::-1]
+    texture = cv2.resize(np.ascontiguousarray(crop), (width, height),
+                         interpolation=cv2.INTER_LINEAR).astype(np.float32)
+    return texture * rng.uniform(0.6, 1.3, 3) + rng.uniform(-30, 30, 3)
 
 
 def procedural_texture(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
     """An (height, width, 3) uint8 texture of a random kind (see the module docstring)."""
     kind = TEXTURE_KINDS[int(rng.integers(len(TEXTURE_KINDS)))]
-    if kind == "noise":
+    if kind == "photo":
+        texture = _photo_texture(rng, height, width)
+    elif kind == "noise":
         cells = int(rng.integers(2, 24))
         low = rng.uniform(0, 255, (cells, max(2, int(cells * width / height)), 3))
         texture = cv2.resize(low.astype(np.float32), (width, height),
