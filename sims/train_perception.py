@@ -54,7 +54,7 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
         init_dir: str | Path | None = None, learning_rate: float = 3e-3,
         background_probability: float = 0.0, person_texture_probability: float = 0.0,
         checkpoint_dir: str | Path | None = None, checkpoint_every: float = 120.0,
-        progress=print) -> list[MethodResult]:
+        clock: str = "wall", progress=print) -> list[MethodResult]:
     data = Path(data)
     out = Path(out) if out is not None else weights_dir()
     methods = methods or list(Method)
@@ -88,7 +88,7 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
             person_texture_probability=person_texture_probability,
             checkpoint=(Path(checkpoint_dir) / f"{method.value}.ckpt"
                         if checkpoint_dir is not None else None),
-            checkpoint_every=checkpoint_every)
+            checkpoint_every=checkpoint_every, clock=clock)
         init = None
         if init_dir is not None:
             start = load_model(Path(init_dir) / f"{method.value}.pt", method)
@@ -111,7 +111,7 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
                          "seconds": round(trained.seconds, 1), "final_loss": trained.final_loss,
                          "batch_size": batch_size, "learning_rate": config.learning_rate,
                          "crop_size": list(config.crop_size) if config.crop_size else None,
-                         "threads": threads,
+                         "threads": threads, "clock": clock,
                          "background_probability": background_probability,
                          "person_texture_probability": person_texture_probability,
                          "loss_log": trained.loss_log[::max(1, len(
@@ -197,6 +197,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="save each method's training state here every --checkpoint_every "
                              "s and resume from it when present (a budget across several runs)")
     parser.add_argument("--checkpoint_every", type=float, default=120.0)
+    parser.add_argument("--clock", choices=sorted(training.CLOCKS), default="wall",
+                        help="what --time_budget counts: wall seconds, or this process's CPU "
+                             "seconds (a CPU-hour budget on a shared machine; default: %(default)s)")
     parser.add_argument("--quick", action="store_true",
                         help="a few seconds per method on at most 16 frames, for tests")
     args = parser.parse_args(argv)
@@ -212,6 +215,7 @@ def main(argv: list[str] | None = None) -> int:
                   background_probability=args.background_probability,
                   person_texture_probability=args.person_texture_probability,
                   checkpoint_dir=args.checkpoint_dir, checkpoint_every=args.checkpoint_every,
+                  clock=args.clock,
                   **kwargs)
     for r in results:
         print(f"{r.method.value}: {json.dumps(_headline(r.validation))}")

@@ -140,3 +140,19 @@ def test_a_checkpoint_of_other_settings_or_no_checkpoint_is_refused(tmp_path):
     config.checkpoint.write_bytes(b"not a checkpoint")
     with pytest.raises(ValueError, match=r"body_segmentation\.ckpt: not a readable training"):
         training.train(config, frames, progress=None)
+
+
+def test_a_cpu_clock_budget_does_not_count_time_spent_waiting(tmp_path):
+    import time
+    frames = _frames()
+    config = _config(tmp_path, time_budget=1.0, clock="cpu", checkpoint=None)
+    t0 = time.perf_counter()
+    result = training.train(config, frames, progress=lambda message: time.sleep(0.1))
+    wall = time.perf_counter() - t0
+    # Each logged step slept 0.1 s of wall time that the CPU budget did not count.
+    assert result.seconds == pytest.approx(1.0, abs=0.5)
+    assert wall > result.seconds + 0.1 * result.steps * 0.8
+    with pytest.raises(ValueError, match="clock"):
+        made = _config(tmp_path, time_budget=1.0)
+        training.train(made, frames, progress=None)
+        training.train(_config(tmp_path, time_budget=1.0, clock="cpu"), frames, progress=None)

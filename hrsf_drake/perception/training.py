@@ -16,7 +16,7 @@ Domain randomisation (`domain_randomisation`) replaces the background by a proce
 `TrainConfig.person_texture_probability`.
 
 AdamW with a linear warm-up and a cosine decay over the time budget (the schedule follows the
-training clock, so a run ends when its budget does). A run with `TrainConfig.checkpoint` saves its
+training clock, wall or CPU time (`TrainConfig.clock`), so a run ends when its budget does). A run with `TrainConfig.checkpoint` saves its
 whole state there every `checkpoint_every` seconds of training (the network, the optimiser, the
 random generators, the clock, the log) and a run started with the same file resumes from it, so a
 budget of hours can be spent across several sessions; a checkpoint made with other settings is
@@ -55,6 +55,9 @@ DENSE_CROP = (160, 256)  # training windows (h, w) of the dense methods
 PERSON_FRACTION = 0.5
 
 
+CLOCKS = {"wall": time.perf_counter, "cpu": time.process_time}
+
+
 @dataclasses.dataclass
 class TrainConfig:
     method: Method
@@ -73,6 +76,10 @@ class TrainConfig:
     log_every: int = 25
     background_probability: float = 0.0
     person_texture_probability: float = 0.0
+    # The training clock that the budget, the schedule and the checkpoint period count: "wall"
+    # (seconds) or "cpu" (this process's CPU seconds, all threads: a budget of CPU-hours that
+    # other work on the machine does not eat into).
+    clock: str = "wall"
     # Resumable training: the checkpoint file (None: none) and its period (s of training).
     checkpoint: Path | None = None
     checkpoint_every: float = 120.0
@@ -82,7 +89,7 @@ class TrainConfig:
         return {"method": self.method.value, "time_budget": float(self.time_budget),
                 "batch_size": self.batch_size, "learning_rate": float(self.learning_rate),
                 "weight_decay": float(self.weight_decay), "seed": self.seed,
-                "augment": self.augment, "crop_size": list(self.crop_size or ()),
+                "clock": self.clock, "augment": self.augment, "crop_size": list(self.crop_size or ()),
                 "background_probability": float(self.background_probability),
                 "person_texture_probability": float(self.person_texture_probability)}
 
@@ -244,10 +251,11 @@ def _train(config: TrainConfig, frames: Frames, *, net: networks.PerceptionNet |
         if progress:
             progress(f"{config.method.value}: resumed {config.checkpoint} at step {state.step}, "
                      f"{state.elapsed:.0f} of {config.time_budget:.0f} s")
-    start = time.perf_counter() - state.elapsed
+    clock = CLOCKS[config.clock]
+    start = clock() - state.elapsed
     last_save = state.elapsed
     while True:
-        elapsed = time.perf_counter() - start
+        elapsed = clock() - start
         if config.checkpoint is not None and elapsed - last_save >= config.checkpoint_every:
             state.elapsed = elapsed
             _save_checkpoint(config, net, optimizer, rng, generator, state)
@@ -274,11 +282,11 @@ def _train(config: TrainConfig, frames: Frames, *, net: networks.PerceptionNet |
         state.samples += len(indices)
         if state.step % config.log_every == 0:
             mean = float(np.mean(state.losses[-config.log_every:]))
-            state.log.append((state.step, time.perf_counter() - start, mean))
+            state.log.append((state.step, clock() - start, mean))
             if progress:
                 progress(f"{config.method.value}: step {state.step}, {state.samples} samples, "
-                         f"{time.perf_counter() - start:.0f} s, lr {lr:.2e}, loss {mean:.4f}")
-    state.elapsed = max(state.elapsed, time.perf_counter() - start)
+                         f"{clock() - start:.0f} s, lr {lr:.2e}, loss {mean:.4f}")
+    state.elapsed = max(state.elapsed, clock() - start)
     if config.checkpoint is not None and last_save < config.time_budget:
         _save_checkpoint(config, net, optimizer, rng, generator, state)
     net.eval()
