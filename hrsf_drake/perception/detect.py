@@ -153,22 +153,54 @@ def overlay(photo: np.ndarray, method: Method, prediction: Prediction2D, box: Le
     return out
 
 
+@dataclasses.dataclass
+class PhotoResult:
+    """One photograph's result: the printed summary (`describe`), and in the photograph's pixels
+    the person mask (mask or part map > 0; None for box methods) and all keypoints (K x 3: u, v,
+    score; None for methods without keypoints)."""
+    summary: dict
+    person_mask: np.ndarray | None
+    keypoints: np.ndarray | None
+    prediction: Prediction2D
+    letterbox: Letterbox
+
+
+class PhotoDetector:
+    """A method's network for photographs of any size (letterboxed into the camera's frame)."""
+
+    def __init__(self, method: Method, *, threads: int = 2, weights: str | Path | None = None):
+        self.method = method
+        self.model = load_model(weights, method)
+        self.detector = Detector(self.model, threads=threads)
+
+    def __call__(self, photo: np.ndarray) -> PhotoResult:
+        image, box = letterbox(photo, self.model.input_size)
+        prediction = self.detector.predict(image)
+        summary = describe(self.method, prediction, box, image.shape,
+                           self.detector.thresholds.keypoint)
+        dense = prediction.parts if prediction.parts is not None else prediction.mask
+        mask = box.crop(dense.astype(np.uint8)) > 0 if dense is not None else None
+        keypoints = None
+        if prediction.keypoints is not None:
+            keypoints = np.column_stack([box.to_photo(prediction.keypoints),
+                                         prediction.keypoint_scores])
+        return PhotoResult(summary, mask, keypoints, prediction, box)
+
+
 def run(method: Method, paths: list[str], *, overlay_dir: str | Path | None = None,
         threads: int = 2, weights: str | Path | None = None) -> list[dict]:
-    model = load_model(weights, method)
-    detector = Detector(model, threads=threads)
+    detector = PhotoDetector(method, threads=threads, weights=weights)
     results = []
     for path in paths:
         photo = read_image(path)
-        image, box = letterbox(photo, model.input_size)
-        prediction = detector.predict(image)
-        result = {"image": str(path), "method": method.value,
-                  **describe(method, prediction, box, image.shape, detector.thresholds.keypoint)}
+        found = detector(photo)
+        result = {"image": str(path), "method": method.value, **found.summary}
         if overlay_dir is not None:
             folder = Path(overlay_dir)
             folder.mkdir(parents=True, exist_ok=True)
             target = folder / f"{Path(path).stem}_{method.value}.png"
-            cv2.imwrite(str(target), overlay(photo, method, prediction, box, result)[:, :, ::-1])
+            drawn = overlay(photo, method, found.prediction, found.letterbox, result)
+            cv2.imwrite(str(target), drawn[:, :, ::-1])
             result["overlay"] = str(target)
         results.append(result)
     return results
