@@ -155,11 +155,14 @@ class FrameRecord:
     limiting_slot: int
     fail_safe: int  # velocity_limiter.FailSafe code
     timings: dict  # the perception's stage times (s): t_alg, t_3d
+    color: np.ndarray | None = None  # the frame's colour image, where `keep_color` asked for it
 
 
-def run_frames(rs: RealSenseDiagram, simulator: Simulator, count: int) -> list[FrameRecord]:
-    """Advances `simulator` (from `rs.simulator()`) over `count` frames and records each at its
-    release time (frame time + the perception's latency)."""
+def run_frames(rs: RealSenseDiagram, simulator: Simulator, count: int | None = None, *,
+               keep_color=None) -> list[FrameRecord]:
+    """Advances `simulator` (from `rs.simulator()`) over `count` frames (None: until the source
+    has no more, `RealSenseSource.ended`) and records each at its release time (frame time + the
+    perception's latency). `keep_color(k)` True keeps frame k's colour image in its record."""
     root = simulator.get_mutable_context()
     systems = rs.parts.systems
     monitor, limiter, tracker = (systems["separation_monitor"], systems["limiter"],
@@ -169,12 +172,25 @@ def run_frames(rs: RealSenseDiagram, simulator: Simulator, count: int) -> list[F
         ("perception", rs.perception), ("source", rs.source))}
     records = []
     start = root.get_time()
-    for k in range(count):
+    ended = getattr(rs.source, "ended", None)
+    if count is None and ended is None:
+        raise ValueError("count None needs a source that knows its end (RealSenseSource)")
+    k = 0
+    while count is None or k < count:
         t = start + k * rs.frame_period
         simulator.AdvanceTo(t)
+        if ended is not None and ended(contexts["source"]):
+            break
         image_time = np.nan
         if rs.source.HasOutputPort("image_time"):
             image_time = float(rs.source.GetOutputPort("image_time").Eval(contexts["source"])[0])
+        color = None
+        if keep_color is not None and keep_color(k):
+            try:
+                color = rs.source.GetOutputPort("color_image").Eval(
+                    contexts["source"]).data[:, :, :3].copy()
+            except Exception:  # noqa: BLE001 - an unusable frame has no image to keep
+                color = None
         simulator.AdvanceTo(t + rs.latency)
         raw = rs.perception.GetOutputPort("body_points").Eval(contexts["perception"])
         tracked = tracker.GetOutputPort("body_points").Eval(contexts["tracker"])
@@ -196,5 +212,6 @@ def run_frames(rs: RealSenseDiagram, simulator: Simulator, count: int) -> list[F
             terms={name: vector(name) for name in ssm.TERM_NAMES}
             | {"s_p": vector("protective_distance")},
             violation=vector("violation"), speed_cap=float(cap), limiting_slot=int(slot),
-            fail_safe=int(code), timings={} if raw is None else dict(raw.timings)))
+            fail_safe=int(code), timings={} if raw is None else dict(raw.timings), color=color))
+        k += 1
     return records

@@ -28,9 +28,9 @@ from hrsf_drake.config_loading import ConfigError, load_typed, read_yaml, requir
 class CameraExtrinsics:
     """X_WC: the pose of the colour camera's optical frame in the world."""
 
-    translation: typing.List[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
-    rpy_deg: typing.Optional[typing.List[float]] = None
-    quaternion_wxyz: typing.Optional[typing.List[float]] = None
+    translation: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])
+    rpy_deg: typing.Optional[list[float]] = None
+    quaternion_wxyz: typing.Optional[list[float]] = None
 
     def validate(self):
         require(len(self.translation) == 3 and all(math.isfinite(v) for v in self.translation),

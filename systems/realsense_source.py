@@ -26,6 +26,7 @@ class _SourceState:
     problem: str | None = None  # why the ports have no usable frame (None: they have one)
     ahead: RgbdFrame | None = None  # read from the stream, due at a later frame time
     broken: bool = False  # the stream raised: no further reads
+    ended: bool = False  # the recording has no more frames
     frames_read: int = 0
 
     def __deepcopy__(self, memo):
@@ -108,6 +109,10 @@ class RealSenseSource(LeafSystem):
         state = self._state(context)
         return state.frame, state.problem
 
+    def ended(self, context) -> bool:
+        """Whether the recording ended before the frame now due."""
+        return self._state(context).ended
+
     def frames_read(self, context) -> int:
         return self._state(context).frames_read
 
@@ -123,16 +128,17 @@ class RealSenseSource(LeafSystem):
     def _advance(self, state, current: _SourceState, due: float):
         """Reads the frame due at `due` (s) into the state."""
         source = getattr(self._stream, "source", "RealSense stream")
-        if current.broken:
-            return  # the latched failure stays on the ports
+        if current.broken or current.ended:
+            return  # the latched failure (or the end) stays on the ports
         ahead, read = current.ahead, current.frames_read
-        frame, problem = None, None
+        frame, problem, ended = None, None, False
         try:
             while True:
                 candidate, ahead = (ahead, None) if ahead is not None else (
                     self._stream.next_frame(), None)
                 if candidate is None:
                     problem = f"{source}: no more frames (the recording ended)"
+                    ended = True
                     break
                 read += 1
                 if self._strict and candidate.capture_time < due - 0.5 * self._period - _TIME_EPS:
@@ -149,7 +155,8 @@ class RealSenseSource(LeafSystem):
         except (RealSenseError, RuntimeError) as e:
             new = _SourceState(problem=f"{source}: {e}", broken=True, frames_read=read)
         else:
-            new = _SourceState(frame=frame, problem=problem, ahead=ahead, frames_read=read)
+            new = _SourceState(frame=frame, problem=problem, ahead=ahead, frames_read=read,
+                               ended=ended)
         state.get_mutable_abstract_state(self._state_index).set_value(new)
 
     def _usable(self, context) -> RgbdFrame:
