@@ -2,9 +2,9 @@
 and a writer that records frames (rendered ones, for tests) with the SDK's own recorder.
 
 - `open_recording(path)` plays back a recording: this SDK build writes ROS 2 rosbag2 files (`.db3`)
-  and reads the older ROS 1 `.bag` too. Playback is not real time: the playback is paused, set
-  non-real-time, sought to 0 and resumed before the first frame is read (else the first framesets
-  are dropped), and a frameset whose depth and colour frame numbers differ (the syncer pairs
+  and reads the older ROS 1 `.bag` too. Playback is not real time: the playback is set
+  non-real-time and paused before the pipeline starts it, then sought to 0 and resumed before the
+  first frame is read (else the first framesets are dropped), and a frameset whose depth and colour frame numbers differ (the syncer pairs
   frame i with i - 1 when timestamps do not start at 0) is skipped and counted.
 - `open_live(width, height, fps)` opens the first connected camera (or `serial`).
 - Both give a `FrameStream`: `next_frame()` returns the next `RgbdFrame` with the colour (RGB uint8)
@@ -98,6 +98,13 @@ def camera_depth(depth: np.ndarray, depth_scale: float = DEPTH_SCALE) -> np.ndar
     there is no depth. Rendered frames fed directly go through this, so that they equal their
     recording."""
     return depth_from_counts(quantize_depth(depth, depth_scale), depth_scale)
+
+
+def camera_intrinsics(k: CameraIntrinsics) -> CameraIntrinsics:
+    """`k` as a recording keeps it (the SDK stores intrinsics as float32): what rendered frames fed
+    directly use to equal their recording."""
+    return CameraIntrinsics(k.width, k.height, *(float(np.float32(v))
+                                                 for v in (k.fx, k.fy, k.cx, k.cy)))
 
 
 def _rs_intrinsics(rs, k: CameraIntrinsics):
@@ -292,6 +299,12 @@ def open_recording(path: str | Path) -> FrameStream:
     pipeline = rs.pipeline()
     try:
         config.enable_device_from_file(str(path), repeat_playback=False)
+        # The pipeline starts the device that `resolve` made: set it non-real-time and paused
+        # before it plays a frame (set after `start`, frames went by in the meantime: the first
+        # frameset was sometimes lost even after a seek to 0), then seek to 0 and resume.
+        resolved = config.resolve(rs.pipeline_wrapper(pipeline)).get_device().as_playback()
+        resolved.set_real_time(False)
+        resolved.pause()
         profile = pipeline.start(config)
         playback = profile.get_device().as_playback()
         playback.pause()

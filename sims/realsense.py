@@ -40,6 +40,7 @@ from hrsf_drake.frame_overlay import draw_overlay, image_strip
 from hrsf_drake.perception.methods import Method
 from hrsf_drake.perception.scene_sampling import SceneSample, WorkerSample
 from hrsf_drake.scenario import Scenario, load_scenario
+from hrsf_drake.screwing_path import plan_screwing_path
 from hrsf_drake.diagrams.realsense_perception import (
     FrameRecord, build_realsense_diagram, run_frames)
 from hrsf_drake.diagrams.render_scene import RenderScene
@@ -96,7 +97,7 @@ def render_walk(scenario: Scenario, *, frames: int = RENDERED_FRAMES, far: float
     `far` to `near` m in front of the camera, the robot at the scenario's home posture. Returns
     the [(colour, depth)] images, the intrinsics, X_WC and the posture."""
     scene = RenderScene(scenario.perception.camera)
-    home = np.asarray(scenario.path.home, dtype=float)
+    home = plan_screwing_path(scenario.path, scenario.robot).home
     p_WC, yaw = scene.X_WC.translation(), scene.view_yaw
     images = []
     for i, d in enumerate(np.linspace(far, near, frames)):
@@ -175,12 +176,14 @@ def _json_frame(r: FrameRecord) -> dict:
 
 
 def analyse(stream, *, scenario: Scenario, method: str, extrinsics: CameraExtrinsics,
-            joint_log: tuple[np.ndarray, np.ndarray] | None, path_s: float, out: Path,
+            joint_log: str | Path | None, path_s: float, out: Path,
             max_frames: int | None, realtime: bool = False, backend: str = "auto",
             threads: int = 2) -> dict:
     """Runs the frames of `stream` through the HRSF and writes the files (see the module)."""
     setup = prepare_study(scenario)
     X_WC = extrinsics.X_WC()
+    n = setup.robot_model.plant.num_positions(setup.robot_model.model.robot)
+    joint_log = load_joint_log(joint_log, n) if joint_log is not None else None
     posture = None if joint_log is not None else setup.geometric_path.evaluate(path_s)[0]
     source = RealSenseSource(stream)
     rs = build_realsense_diagram(setup, method, source, intrinsics=stream.intrinsics, X_WC=X_WC,
@@ -264,20 +267,18 @@ def run(*, scenario: Scenario, method: str = DEFAULT_METHOD, out: str | Path = D
         if recording is None:
             raise ValueError("--live needs --extrinsics (the camera's pose in the cell)")
         extrinsics = sibling(recording, ".extrinsics.yaml")
-        if not extrinsics.is_file():
+        if Path(recording).is_file() and not extrinsics.is_file():
             raise ValueError(f"no --extrinsics given and no {extrinsics} beside the recording")
-    pose = load_extrinsics(extrinsics)
-    n = len(scenario.path.home)
     if joint_log is None and recording is not None and sibling(recording, ".joints.csv").is_file():
         joint_log = sibling(recording, ".joints.csv")
-    log = load_joint_log(joint_log, n) if joint_log is not None else None
     if live:
         stream = rio.open_live(width=width, height=height, fps=fps, serial=serial)
         max_frames = max_frames or int(round(seconds * fps))
     else:
         stream = rio.open_recording(recording)
     with stream:
-        return analyse(stream, scenario=scenario, method=method, extrinsics=pose, joint_log=log,
+        return analyse(stream, scenario=scenario, method=method,
+                       extrinsics=load_extrinsics(extrinsics), joint_log=joint_log,
                        path_s=path_s, out=Path(out), max_frames=max_frames, realtime=live,
                        backend=backend, threads=threads)
 
