@@ -41,6 +41,7 @@ RECORDING_SUFFIXES = (".db3", ".bag")
 LIVE_TIMEOUT_MS = 2000
 # Non-real-time playback: how long a read waits before the recording counts as ended (ms).
 PLAYBACK_TIMEOUT_MS = 1000
+_PLAYBACK_POLL_MS = 50
 
 
 class RealSenseError(RuntimeError):
@@ -231,7 +232,8 @@ class FrameStream:
         # and would only add rounding holes.
         self.aligned = _already_aligned(streams[rs.stream.depth], streams[rs.stream.color])
         self.fps = float(streams[rs.stream.color].fps())
-        self.depth_scale = float(profile.get_device().first_depth_sensor().get_depth_scale())
+        self._device = profile.get_device()
+        self.depth_scale = float(self._device.first_depth_sensor().get_depth_scale())
         self.skipped = 0  # framesets dropped because their frame numbers differ
         self._t0: float | None = None
         self._closed = False
@@ -240,16 +242,12 @@ class FrameStream:
         """The next frameset; None at the end of a recording. A live camera that sends nothing for
         LIVE_TIMEOUT_MS raises RealSenseError."""
         while True:
-            timeout = PLAYBACK_TIMEOUT_MS if self.playback else LIVE_TIMEOUT_MS
-            try:
-                ok, frames = self._pipeline.try_wait_for_frames(timeout)
-            except RuntimeError as e:
-                raise RealSenseError(f"{self.source}: reading a frame failed: {e}") from None
+            ok, frames = self._wait()
             if not ok:
                 if self.playback:
                     return None
-                raise RealSenseError(f"{self.source}: no frame within {timeout} ms (camera "
-                                     "disconnected or stalled?)")
+                raise RealSenseError(f"{self.source}: no frame within {LIVE_TIMEOUT_MS} ms "
+                                     "(camera disconnected or stalled?)")
             depth, color = frames.get_depth_frame(), frames.get_color_frame()
             if depth and color and depth.get_frame_number() != color.get_frame_number():
                 self.skipped += 1
@@ -266,6 +264,24 @@ class FrameStream:
                        if depth else None),
                 capture_time=(first.get_timestamp() - self._t0) / 1000.0,
                 frame_number=int(first.get_frame_number()))
+
+    def _wait(self):
+        """(ok, frameset): a live camera's next within LIVE_TIMEOUT_MS; a recording's next, or
+        not ok once the playback has stopped at its end (or PLAYBACK_TIMEOUT_MS went by)."""
+        rs = self._rs
+        try:
+            if not self.playback:
+                return self._pipeline.try_wait_for_frames(LIVE_TIMEOUT_MS)
+            playback = self._device.as_playback()
+            waited = 0
+            while waited < PLAYBACK_TIMEOUT_MS:
+                ok, frames = self._pipeline.try_wait_for_frames(_PLAYBACK_POLL_MS)
+                if ok or playback.current_status() == rs.playback_status.stopped:
+                    return ok, frames
+                waited += _PLAYBACK_POLL_MS
+            return False, None
+        except RuntimeError as e:
+            raise RealSenseError(f"{self.source}: reading a frame failed: {e}") from None
 
     def __iter__(self) -> Iterator[RgbdFrame]:
         while (frame := self.next_frame()) is not None:
