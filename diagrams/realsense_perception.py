@@ -94,6 +94,9 @@ def build_realsense_diagram(setup: StudySetup, method: Method | str, source: Lea
     each output's timings), while S_h takes the method's measured t_Lat-Max, as the study's
     network approach does. `runner`: a loaded PerceptionMethod to reuse (else one is made)."""
     method = Method.parse(method) if isinstance(method, str) else method
+    if setup.scenario.safety.directed_speeds:
+        raise ValueError("safety.directed_speeds needs the robot's path state, which a real "
+                         "camera's run has not: set it false")
     setup = camera_setup(setup, intrinsics, X_WC, fps)
     scenario = setup.scenario
     period = 1.0 / fps

@@ -258,3 +258,17 @@ def test_the_script_writes_regions_terms_caps_and_overlays(tmp_path, recording, 
     assert summary["frames"] == FRAMES and summary["failed_frames"] == 0
     assert (out / "overlay.png").stat().st_size > 10_000
     assert len(list((out / "overlays").glob("frame_*.png"))) == FRAMES
+
+
+def test_a_bad_joint_log_is_an_error_naming_the_file_and_column(tmp_path):
+    log = tmp_path / "joints.csv"
+    log.write_text("time,q1,q2\n0.0,0.1,0.2\n")
+    with pytest.raises(ValueError, match=rf"{log}.*'q3'"):
+        sim.load_joint_log(log, 7)
+    log.write_text("time,q1,q2\n0.0,0.1,x\n")
+    with pytest.raises(ValueError, match=rf"{log}.*not a number"):
+        sim.load_joint_log(log, 2)
+    log.write_text("time,q1,q2\n0.0,0.1,0.2\n0.5,0.3,0.4\n")
+    times, q = sim.load_joint_log(log, 2)
+    np.testing.assert_array_equal(times, [0.0, 0.5])
+    np.testing.assert_array_equal(q, [[0.1, 0.3], [0.2, 0.4]])
