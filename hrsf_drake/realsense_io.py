@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import dataclasses
 import datetime
-import math
 from collections.abc import Iterable, Iterator
 from pathlib import Path
 
@@ -369,8 +368,3 @@ def read_frames(path: str | Path, max_frames: int | None = None) -> tuple[list[R
         raise RealSenseError(f"{path}: the recording holds no frames")
     return frames, stream
 
-
-def frame_period(fps: float) -> float:
-    if not (math.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be > 0, got {fps}")
-    return 1.0 / fps
