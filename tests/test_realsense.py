@@ -272,3 +272,23 @@ def test_a_bad_joint_log_is_an_error_naming_the_file_and_column(tmp_path):
     times, q = sim.load_joint_log(log, 2)
     np.testing.assert_array_equal(times, [0.0, 0.5])
     np.testing.assert_array_equal(q, [[0.1, 0.3], [0.2, 0.4]])
+
+
+def test_the_script_writes_failed_frames_at_the_fail_safe_speed_for_a_broken_camera(
+        tmp_path, walk, scenario):
+    images, intrinsics, X_WC, _ = walk
+    camera = _FakeCamera([rio.RgbdFrame(images[0][0], rio.camera_depth(images[0][1]), 0.0, 0)],
+                         good=2)
+    result = sim.analyse(camera, scenario=scenario, method="body_recognition",
+                         extrinsics=CameraExtrinsics.from_pose(X_WC), joint_log=None, path_s=0.0,
+                         out=tmp_path, max_frames=5)
+    rows = result["rows"]
+    assert [r["status"] for r in rows] == ["OK", "OK", "FAILED", "FAILED", "FAILED"]
+    most_restrictive = result["summary"]["most_restrictive"]
+    for row in rows[2:]:
+        assert (row["speed_cap"], row["fail_safe"]) == (most_restrictive, "INVALID")
+        assert "no frame within" in row["message"]
+    with (tmp_path / "frames.csv").open() as f:
+        written = list(csv.DictReader(f))
+    assert [float(r["speed_cap"]) for r in written] == [r["speed_cap"] for r in rows]
+    assert result["summary"]["fail_safe_frames"] == 3
