@@ -14,7 +14,9 @@ import math
 import numpy as np
 import pytest
 
-rs = pytest.importorskip("pyrealsense2", reason="pyrealsense2 (and Debian's libusb-1.0-0)")
+# A dependency (pyproject.toml) that imports only with Debian's libusb-1.0-0 (.ci/run installs it):
+# a missing one fails here, never skips.
+import pyrealsense2 as rs  # noqa: E402
 
 from hrsf_drake import realsense_io as rio  # noqa: E402
 from hrsf_drake.camera_config import CameraIntrinsics  # noqa: E402
