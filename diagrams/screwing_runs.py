@@ -60,6 +60,9 @@ class ScrewingRun:
     # A network approach's "<backend> inference, <renderer> renderer" (None for the others): the
     # GL and VTK images differ slightly, and so may the results.
     network_inference: str | None = None
+    # The workers' positions (the human plant's q) with a kinematic worker: (times, values (k x N)),
+    # the truth log's, for a replay in a browser (diagrams/replay.py); None with a physical worker.
+    worker_positions: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def realtime_factor(self) -> float:
@@ -172,10 +175,12 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
     except ValueError:
         cycle = None
     replay_wall = 0.0
+    worker_positions = None
     if parts.truth_replay is not None:
         replayed = parts.truth_replay.replay(logs, t)
-        for name in (TRUTH_ROBOT_STATE, TRUTH_HUMAN_POSITION):  # its input, not a result
-            del logs[name]
+        # Its input, not a result: out of the logs (the workers' positions kept for a replay).
+        del logs[TRUTH_ROBOT_STATE]
+        worker_positions = logs.pop(TRUTH_HUMAN_POSITION)
         logs.update(replayed.logs)
         monitor, replay_wall = replayed.report, replayed.wall_time
     else:
@@ -199,7 +204,7 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
                        protective_distance=s_p, monitor=monitor, logs=logs,
                        contact_peaks=contact_peaks, collision_stop_time=stop_time,
                        contact_events=events, contact_verdicts=verdicts,
-                       replay_wall_time=replay_wall,
+                       replay_wall_time=replay_wall, worker_positions=worker_positions,
                        judge=judge_logged_run(logs, scenario, setup.preset,
                                               declared_reaction(method, scenario),
                                               contact_verdicts=verdicts),
