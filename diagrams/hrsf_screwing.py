@@ -62,6 +62,8 @@ from hrsf_drake.systems.trajectory_time_scaler import TrajectoryTimeScaler
 
 # The contact monitor's peak outputs a run reads (per body region).
 CONTACT_PEAKS = ("peak_force", "peak_force_time", "peak_pressure", "peak_pressure_time")
+# With a physical worker: its positions (the mannequin instance's q), logged for a replay.
+WORKER_POSITION = "worker_position"
 
 
 @dataclasses.dataclass
@@ -293,6 +295,7 @@ def build_hrsf_screwing_diagram(setup: StudySetup, method: SafetyMethod, seed: i
                        collision_reaction=collision.reaction)
         logs["contact_force"] = LogVectorOutput(contact_monitor.GetOutputPort("contact_force"),
                                                 builder, log_period)
+        logs[WORKER_POSITION] = LogVectorOutput(human_position, builder, scenario.judge.period)
 
     for name, port in (
             ("iiwa_state", robot.plant.get_state_output_port(robot.model.robot)),

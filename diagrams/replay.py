@@ -6,10 +6,11 @@
 frame at the run's end), and adds, per frame:
 - the protective hull P_q^R (grey, `ProtectiveHull` at the robot's state T_r before the frame, as
   the loop's hull sees it);
-- the S_p envelope of the limiting region (or of the closest one when none limits): the hull grown
-  by that region's S_p on every side (a box around the exact envelope, whose edges are rounded),
-  green / orange / red as the speed cap is full / reduced / zero (`replay_frames.CapState`);
-  hidden with nobody in view, and absent for approaches without S_p (laser scanner, no safety);
+- the S_p envelope of the limiting region (or of the closest one when none limits; with nobody in
+  view or no trusted frame, the largest S_p of all regions): the hull grown by that S_p on every
+  side (a box around the exact envelope, whose edges are rounded), green / orange / red as the
+  speed cap is full / reduced / zero (`replay_frames.CapState`); absent for approaches without
+  S_p (laser scanner, no safety, human absent);
 - the speed cap, its state, the region, its distance and S_p as text over the scene
   (`replay_frames.overlay_html`).
 Then `Meshcat.StaticHtml()` gives the page: the scene and the animation inline, no network resource.
@@ -177,11 +178,11 @@ def write_replay(run: ScrewingRun, setup, path, *, fps: float = DEFAULT_FPS,
         _set_box(animation, k, HULL_PATH, box)
         if draw_envelope:
             frame = frames[k]
-            shown = math.isfinite(frame.s_p)
-            _set_box(animation, k, ENVELOPE_PATH, box, frame.s_p if shown else 0.0)
+            s_p = frame.s_p if math.isfinite(frame.s_p) else run.protective_distance
+            _set_box(animation, k, ENVELOPE_PATH, box, s_p)
             for state_ in CapState:
                 animation.SetProperty(k, f"{ENVELOPE_PATH}/{state_.value}", "visible",
-                                      shown and frame.state == state_)
+                                      frame.state == state_)
     scene.visualizer.StopRecording()
     scene.visualizer.PublishRecording()
     meshcat.SetCameraPose(_CAMERA_IN_WORLD, _TARGET_IN_WORLD)
@@ -193,3 +194,16 @@ def write_replay(run: ScrewingRun, setup, path, *, fps: float = DEFAULT_FPS,
     return path
 
 
+
+
+def replay_name(run: ScrewingRun) -> str:
+    """The file name of a run's replay: `<approach>_seed<seed>.html`, beside its CSV's name."""
+    return f"{run.method.name}_seed{run.seed}.html"
+
+
+def write_replays(runs, setup, folder, *, fps: float = DEFAULT_FPS) -> list[Path]:
+    """Writes each run's replay (`write_replay`) into `folder` as `replay_name(run)`, with one
+    Meshcat server for all."""
+    meshcat = Meshcat()
+    return [write_replay(run, setup, Path(folder) / replay_name(run), fps=fps, meshcat=meshcat)
+            for run in runs]

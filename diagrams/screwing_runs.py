@@ -25,7 +25,8 @@ from hrsf_drake.diagrams.judge import declared_reaction, judge_contact_events, j
 from hrsf_drake.diagrams.ssm_terms import limiting_slot_terms
 from hrsf_drake.diagrams.truth_monitors import TRUTH_HUMAN_POSITION, TRUTH_ROBOT_STATE
 from hrsf_drake.diagrams.hrsf_screwing import (
-    CONTACT_PEAKS, HrsfScrewingDiagram, StudySetup, Timing, build_hrsf_screwing_diagram)
+    CONTACT_PEAKS, WORKER_POSITION, HrsfScrewingDiagram, StudySetup, Timing,
+    build_hrsf_screwing_diagram)
 
 # The simulation advances in chunks of this many seconds between checks for the cycle's end.
 _CHUNK = 0.5
@@ -60,8 +61,8 @@ class ScrewingRun:
     # A network approach's "<backend> inference, <renderer> renderer" (None for the others): the
     # GL and VTK images differ slightly, and so may the results.
     network_inference: str | None = None
-    # The workers' positions (the human plant's q) with a kinematic worker: (times, values (k x N)),
-    # the truth log's, for a replay in a browser (diagrams/replay.py); None with a physical worker.
+    # The workers' positions (the human plant's q; a physical worker's instance q), (times, values
+    # (k x N)) at the judge's period, for a replay in a browser (diagrams/replay.py).
     worker_positions: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
@@ -185,6 +186,7 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
         monitor, replay_wall = replayed.report, replayed.wall_time
     else:
         monitor = read("safety_monitor.report")
+        worker_positions = logs.pop(WORKER_POSITION, None)  # a physical worker's
     s_p = None
     if parts.ssm_parameters is not None:
         s_p = parts.ssm_parameters.terms(math.inf).total

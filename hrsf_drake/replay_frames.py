@@ -81,7 +81,7 @@ class FrameText:
     time: float  # s
     speed_cap: float  # m/s
     state: CapState
-    region: str  # the limiting (or closest) region, "" with nobody in view or no S_p
+    region: str  # the limiting (or closest) region, "fail-safe", or "" (nobody in view, no S_p)
     separation: float  # m, that region's distance to the hull (NaN: none)
     s_p: float  # m, its S_p (NaN: none)
 
@@ -91,6 +91,8 @@ class FrameText:
             relation = "<" if self.separation < self.s_p else ">="
             text += (f"   {self.region}: d = {self.separation:.2f} m {relation} "
                      f"S_p = {self.s_p:.2f} m")
+        elif self.region:
+            text += f"   {self.region}"
         return text
 
 

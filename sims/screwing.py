@@ -16,7 +16,8 @@ and against no safety, and the ground-truth safety monitor's counts.
     python sims/screwing.py --scenario_name quick --worker walk_at_tool   # an adversarial worker
 
 Writes to --out: summary.json, a CSV per run (runs/), plots of each approach's first run (plots/),
-and the Diagram's .dot (and .svg where Graphviz is installed).
+the Diagram's .dot (and .svg where Graphviz is installed), and with --replay a self-contained 3D
+replay per run to open in a browser (replay/<approach>_seed<seed>.html, diagrams/replay.py).
 """
 
 from __future__ import annotations
@@ -39,6 +40,8 @@ from hrsf_drake.contact_classes import contact_table, format_contact_table
 from hrsf_drake.diagrams.graphviz import write_graphviz
 from hrsf_drake.diagrams.hrsf_screwing import build_hrsf_screwing_diagram, prepare_study
 from hrsf_drake.diagrams.judge import judge_totals
+from hrsf_drake.diagrams.replay import write_replays
+from hrsf_drake.diagrams.screwing_plots import plot_run
 from hrsf_drake.diagrams.screwing_runs import ScrewingRun, simulate_screwing, write_run_csv
 from hrsf_drake.diagrams.approaches import (
     DEFAULT_METHODS, all_method_names, paper_key, parse_method)
@@ -160,9 +163,10 @@ class _Progress:
 def run(*, scenario: Scenario, methods: list[str] | tuple[str, ...] = DEFAULT_METHODS,
         repetitions: int = DEFAULT_REPETITIONS, seed: int = 0, out: str | Path | None = None,
         graphviz: str | Path | None = None, scenario_name: str = "",
-        progress: bool = False) -> StudyResult:
+        progress: bool = False, replay: bool = False) -> StudyResult:
     """Runs every method `repetitions` times (seeds seed, seed + 1, ...: the same workers for every
-    method) and writes the outputs to `out` (nothing is written when it is None)."""
+    method) and writes the outputs to `out` (nothing is written when it is None; `replay`: each
+    run's browser replay too)."""
     if repetitions < 1:
         raise ValueError(f"repetitions must be >= 1, got {repetitions}")
     parsed = [parse_method(name) for name in methods]
@@ -187,56 +191,26 @@ def run(*, scenario: Scenario, methods: list[str] | tuple[str, ...] = DEFAULT_ME
         summaries.append(MethodSummary(method, runs))
     result = StudyResult(scenario_name, summaries, files, time.perf_counter() - start)
     if out is not None:
-        files += write_outputs(result, setup, out, seed)
+        files += write_outputs(result, setup, out, seed, replay=replay)
     return result
 
 
-def write_outputs(result: StudyResult, setup, out: Path, seed: int) -> list[Path]:
+def write_outputs(result: StudyResult, setup, out: Path, seed: int, *,
+                  replay: bool = False) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     files = []
     for summary in result.summaries:
         for run_ in summary.runs:
             files.append(write_run_csv(run_, out / "runs" / f"{run_.method.name}_seed{run_.seed}.csv"))
-        files.append(_plot(summary.runs[0], out / "plots" / f"{summary.method.name}.png"))
+        files.append(plot_run(summary.runs[0], out / "plots" / f"{summary.method.name}.png"))
+        if replay:
+            files += write_replays(summary.runs, setup, out / "replay")
     files += write_graphviz(build_hrsf_screwing_diagram(
         setup, result.summaries[0].method, seed).diagram, out / "diagram.dot")
     summary_file = out / "summary.json"
     summary_file.write_text(json.dumps(summary_json(result, setup), indent=2))
     files.append(summary_file)
     return files
-
-
-def _plot(run_: ScrewingRun, path: Path) -> Path:
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    columns = run_.table()
-    t = columns["time"]
-    fig, axes = plt.subplots(1, 4, figsize=(20, 4.2))
-    joints = sum(1 for name in columns if name.startswith("q") and name[1:].isdigit())
-    for i in range(joints):
-        axes[0].plot(t, np.degrees(columns[f"q{i + 1}"]), label=f"$q_{i + 1}$")
-        axes[1].plot(t, np.degrees(columns[f"q{i + 1}d"]), label=rf"$\dot q_{i + 1}$")
-    axes[0].set(xlabel="Time [s]", ylabel="Robot Joint Angle [°]", title="a)")
-    axes[1].set(xlabel="Time [s]", ylabel="Robot Joint Velocity [°/s]", title="b)")
-    axes[2].plot(t, columns["separation_distance"], label="perceived, to the hull")
-    axes[2].plot(t, columns["true_separation"], label="true, to the robot", alpha=0.7)
-    if run_.protective_distance is not None:
-        axes[2].axhline(run_.protective_distance, color="k", ls="--", label="$S_p$")
-    axes[2].set(xlabel="Time [s]", ylabel="Separation Distance [m]", title="c)")
-    axes[3].plot(t, columns["speed_cap"], label="speed cap")
-    axes[3].plot(t, columns["robot_speed"], label="robot speed (largest point)", alpha=0.8)
-    axes[3].set(xlabel="Time [s]", ylabel="Cartesian speed [m/s]", title="d)")
-    for ax in axes:
-        ax.grid(True, ls="--", alpha=0.4)
-        ax.legend(fontsize=7, ncol=2)
-    fig.suptitle(f"{run_.method.title}, seed {run_.seed}")
-    fig.tight_layout()
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
-    return path
 
 
 def _contacts(summary) -> dict | None:
@@ -351,6 +325,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="the quick scenario and one repetition: a check in under a minute")
     parser.add_argument("--out", default=str(DEFAULT_OUT), help="output folder (%(default)s)")
     parser.add_argument("--no_progress", "--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--replay", action="store_true",
+                        help="write each run's 3D replay, a self-contained HTML page to open in a "
+                             "browser, to OUT/replay/<approach>_seed<seed>.html")
     parser.add_argument("--worker", default=None, metavar="NAME",
                         help="an adversarial worker of --workers_file instead of the scripted one "
                              "(a short episode, capped at the worker's duration)")
@@ -369,7 +346,7 @@ def main(argv: list[str] | None = None) -> int:
             name = f"{name}+{args.worker}"
         result = run(scenario=scenario, methods=args.methods, repetitions=repetitions,
                      seed=args.seed, out=args.out, graphviz=args.graphviz, scenario_name=name,
-                     progress=not args.no_progress)
+                     progress=not args.no_progress, replay=args.replay)
     except (ConfigError, PathPlanningError, ValueError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
