@@ -4,13 +4,14 @@
 (`diagrams/screwing_runs.ScrewingRun`) in a SceneGraph of their own, records them with a
 `MeshcatVisualizer` into a Meshcat animation at the frames of `replay_frames.frame_times` (the last
 frame at the run's end), and adds, per frame:
-- the protective hull P_q^R (grey, `ProtectiveHull` at the robot's state T_r before the frame, as
-  the loop's hull sees it);
+- the protective hull (grey: the cuboid P_q^R, or the per-link capsules with `safety.hull:
+  capsules`; `ProtectiveHull` at the robot's state T_r before the frame, as the loop sees it);
 - the S_p envelope of the limiting region (or of the closest one when none limits; with nobody in
-  view or no trusted frame, the largest S_p of all regions): the hull grown by that S_p on every
-  side (a box around the exact envelope, whose edges are rounded), green / orange / red as the
-  speed cap is full / reduced / zero (`replay_frames.CapState`); absent for approaches without
-  S_p (laser scanner, no safety, human absent);
+  view or no trusted frame, the largest S_p of all regions): the hull grown by that S_p (for the
+  cuboid, a box around the exact envelope, whose edges are rounded; for capsules, exactly the grown
+  capsules, each a cylinder and two spheres), green / orange / red as the speed cap is full /
+  reduced / zero (`replay_frames.CapState`); absent for approaches without S_p (laser scanner, no
+  safety, human absent);
 - the speed cap, its state, the region, its distance and S_p as text over the scene
   (`replay_frames.overlay_html`).
 Then `Meshcat.StaticHtml()` gives the page: the scene and the animation inline, no network resource.
@@ -20,13 +21,15 @@ Drawn after the run from its logs, so the simulation itself runs without Meshcat
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import (
-    Box, Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role, SceneGraph)
-from pydrake.math import RigidTransform
+    Box, Cylinder, Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba, Role, SceneGraph,
+    Sphere)
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.rendering import MultibodyPositionToGeometryPose
@@ -50,6 +53,7 @@ _CAMERA_IN_WORLD = np.array([5.2, -2.6, 3.4])
 _TARGET_IN_WORLD = np.array([0.6, 0.0, 0.6])
 # Context times sit this far after a frame's time, so that Meshcat's floor(t * fps) is that frame.
 _FRAME_EPSILON = 1e-7
+_MIN_SCALE = 1e-6  # m: Meshcat draws nothing sensible at scale 0
 
 
 class _Scene:
@@ -132,19 +136,57 @@ def replay_frames(run: ScrewingRun, setup, fps: float = DEFAULT_FPS):
     return times, rate, frames
 
 
-def _set_box(animation, frame: int, path: str, box: np.ndarray, grow: float = 0.0) -> None:
-    """Places the unit box at `path` as the cuboid `box` (x_min, x_max, ...) grown by `grow`."""
-    low, high = box[0::2] - grow, box[1::2] + grow
-    animation.SetTransform(frame, path, RigidTransform((low + high) / 2))
-    animation.SetProperty(frame, path, "scale", list(np.maximum(high - low, 1e-6)))
+@dataclasses.dataclass(frozen=True)
+class HullPart:
+    """One unit shape (`kind`: box, cylinder or sphere; Drake's along z) of the hull or its
+    envelope, placed at `X_WP` and scaled per axis by `scale`."""
+
+    name: str
+    kind: str
+    X_WP: RigidTransform
+    scale: tuple[float, float, float]
+
+
+def hull_parts(hull_type: str, hull_value, grow: float = 0.0) -> list[HullPart]:
+    """The shapes that draw the protective hull grown by `grow` (m): the cuboid (x_min, x_max, ...)
+    as a box; each capsule (p_A, p_B, radius: ProtectiveHull's `capsules`) as a cylinder and two
+    spheres of radius + grow, exactly the grown capsule."""
+    if hull_type == "cuboid":
+        box = np.asarray(hull_value, dtype=float)
+        low, high = box[0::2] - grow, box[1::2] + grow
+        return [HullPart("box", "box", RigidTransform((low + high) / 2),
+                         tuple(np.maximum(high - low, _MIN_SCALE)))]
+    p_A, p_B, radii = hull_value
+    parts = []
+    for i, (a, b, r) in enumerate(zip(p_A, p_B, radii)):
+        axis = b - a
+        length = float(np.linalg.norm(axis))
+        R_WP = (RotationMatrix.MakeFromOneVector(axis / length, 2) if length > _MIN_SCALE
+                else RotationMatrix())
+        radius = max(float(r) + grow, _MIN_SCALE)
+        parts += [HullPart(f"link_{i}", "cylinder", RigidTransform(R_WP, (a + b) / 2),
+                           (radius, radius, max(length, _MIN_SCALE))),
+                  HullPart(f"link_{i}_a", "sphere", RigidTransform(a), (radius,) * 3),
+                  HullPart(f"link_{i}_b", "sphere", RigidTransform(b), (radius,) * 3)]
+    return parts
+
+
+def _unit_shape(kind: str):
+    return {"box": Box(1.0, 1.0, 1.0), "cylinder": Cylinder(1.0, 1.0), "sphere": Sphere(1.0)}[kind]
+
+
+def _place(animation, frame: int, path: str, part: HullPart) -> None:
+    animation.SetTransform(frame, path, part.X_WP)
+    animation.SetProperty(frame, path, "scale", list(part.scale))
 
 
 def write_replay(run: ScrewingRun, setup, path, *, fps: float = DEFAULT_FPS,
                  meshcat: Meshcat | None = None) -> Path:
     """Writes the run's replay page to `path` (see the module docstring); returns the path."""
     if run.worker_positions is None:
-        raise ValueError(f"{run.method.name} seed {run.seed}: a replay needs the workers' "
-                         "logged positions (a kinematic worker; a physical one is not logged)")
+        raise ValueError(f"{run.method.name} seed {run.seed}: a replay needs the workers' logged "
+                         "positions (ScrewingRun.worker_positions; a run with the truth blocks "
+                         "in the loop and a kinematic worker has none)")
     meshcat = meshcat or Meshcat()
     meshcat.Delete()
     meshcat.DeleteRecording()
@@ -164,25 +206,34 @@ def write_replay(run: ScrewingRun, setup, path, *, fps: float = DEFAULT_FPS,
     hull = ProtectiveHull(setup.robot_model, setup.spheres,
                           margin=setup.scenario.safety.hull_margin)
     hull_context = hull.CreateDefaultContext()
+    hull_type = setup.scenario.safety.hull
+    hull_port = hull.GetOutputPort("hull" if hull_type == "cuboid" else "capsules")
+
+    def hull_at(k: int):
+        hull.get_input_port().FixValue(hull_context, q_hull[:, k])
+        return hull_port.Eval(hull_context)
     draw_envelope = run.protective_distance is not None
-    meshcat.SetObject(HULL_PATH, Box(1.0, 1.0, 1.0), _HULL_RGBA)
-    if draw_envelope:
-        for state_ in CapState:
-            meshcat.SetObject(f"{ENVELOPE_PATH}/{state_.value}", Box(1.0, 1.0, 1.0),
+    for part in hull_parts(hull_type, hull_at(0)):
+        shape = _unit_shape(part.kind)
+        meshcat.SetObject(f"{HULL_PATH}/{part.name}", shape, _HULL_RGBA)
+        for state_ in CapState if draw_envelope else ():
+            meshcat.SetObject(f"{ENVELOPE_PATH}/{part.name}/{state_.value}", shape,
                               Rgba(*STATE_RGBA[state_]))
     animation = scene.visualizer.StartRecording(set_transforms_while_recording=False)
     for k, t in enumerate(times):
         scene.publish(float(t) + _FRAME_EPSILON, q_robot[:, k], q_human[:, k])
-        hull.get_input_port().FixValue(hull_context, q_hull[:, k])
-        box = hull.GetOutputPort("hull").Eval(hull_context)
-        _set_box(animation, k, HULL_PATH, box)
-        if draw_envelope:
-            frame = frames[k]
-            s_p = frame.s_p if math.isfinite(frame.s_p) else run.protective_distance
-            _set_box(animation, k, ENVELOPE_PATH, box, s_p)
+        value = hull_at(k)
+        for part in hull_parts(hull_type, value):
+            _place(animation, k, f"{HULL_PATH}/{part.name}", part)
+        if not draw_envelope:
+            continue
+        frame = frames[k]
+        s_p = frame.s_p if math.isfinite(frame.s_p) else run.protective_distance
+        for part in hull_parts(hull_type, value, s_p):
+            _place(animation, k, f"{ENVELOPE_PATH}/{part.name}", part)
             for state_ in CapState:
-                animation.SetProperty(k, f"{ENVELOPE_PATH}/{state_.value}", "visible",
-                                      frame.state == state_)
+                animation.SetProperty(k, f"{ENVELOPE_PATH}/{part.name}/{state_.value}",
+                                      "visible", frame.state == state_)
     scene.visualizer.StopRecording()
     scene.visualizer.PublishRecording()
     meshcat.SetCameraPose(_CAMERA_IN_WORLD, _TARGET_IN_WORLD)

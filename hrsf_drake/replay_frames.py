@@ -109,7 +109,8 @@ def _css_colour(state: CapState) -> str:
 
 def overlay_html(title: str, frames: list[FrameText], fps: float) -> str:
     """A <div> and a <script> to put before </body> of a Meshcat page: the title, a colour key,
-    and the line of the frame at the animation's current time (the first before it starts)."""
+    and the line of the frame at the animation's current time (the last frame at or before it,
+    as the animation's own discrete tracks hold)."""
     lines = [frame.line() for frame in frames]
     colours = [_css_colour(frame.state) for frame in frames]
     key = "".join(f'<span style="{_SWATCH.format(_css_colour(s))}"></span>{s.value}'
@@ -125,7 +126,7 @@ def overlay_html(title: str, frames: list[FrameText], fps: float) -> str:
   function tick() {{
     const animator = viewer.animator;
     const t = animator.actions.reduce((m, a) => Math.max(m, a.time), 0);
-    const k = Math.min(data.lines.length - 1, Math.max(0, Math.round(t * data.fps)));
+    const k = Math.min(data.lines.length - 1, Math.max(0, Math.floor(t * data.fps + 1e-6)));
     if (line.dataset.frame !== String(k)) {{
       line.dataset.frame = String(k);
       line.textContent = data.lines[k];

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from conftest import load_sim
+from hrsf_drake.diagrams.replay import hull_parts
 from hrsf_drake.mannequin import worker_model_name
 from hrsf_drake.replay_frames import (
     DEFAULT_FPS, CapState, FrameText, add_overlay, cap_state, frame_times, held)
@@ -68,6 +69,25 @@ def test_frame_text_and_overlay():
         "<html><body>x<i>o</i></body></html>")
     with pytest.raises(ValueError, match="no </body>"):
         add_overlay("<html>", "o")
+
+
+def test_hull_parts_draw_the_grown_cuboid_and_capsules():
+    (box,) = hull_parts("cuboid", [0.0, 1.0, -1.0, 1.0, 0.0, 2.0], grow=0.5)
+    assert box.kind == "box" and box.scale == pytest.approx((2.0, 3.0, 3.0))
+    np.testing.assert_allclose(box.X_WP.translation(), [0.5, 0.0, 1.0])
+    a, b = np.array([[0.0, 0.0, 0.0]]), np.array([[1.0, 1.0, 0.0]])
+    cylinder, end_a, end_b = hull_parts("capsules", (a, b, np.array([0.1])), grow=0.2)
+    assert [p.kind for p in (cylinder, end_a, end_b)] == ["cylinder", "sphere", "sphere"]
+    assert cylinder.scale == pytest.approx((0.3, 0.3, math.sqrt(2.0)))
+    np.testing.assert_allclose(cylinder.X_WP.translation(), [0.5, 0.5, 0.0])
+    # The cylinder's axis (Drake's z) runs from p_A to p_B; the spheres sit at both ends.
+    np.testing.assert_allclose(cylinder.X_WP.rotation().matrix()[:, 2],
+                               np.array([1.0, 1.0, 0.0]) / math.sqrt(2.0), atol=1e-12)
+    np.testing.assert_allclose(end_a.X_WP.translation(), a[0])
+    np.testing.assert_allclose(end_b.X_WP.translation(), b[0])
+    assert end_a.scale == end_b.scale == pytest.approx((0.3, 0.3, 0.3))
+    (point, _, _) = hull_parts("capsules", (a, a, np.array([0.1])))  # a sphere: no axis
+    assert point.scale == pytest.approx((0.1, 0.1, 1e-6))
 
 
 # One short run with --replay, in a browser.
