@@ -14,6 +14,7 @@ and against no safety, and the ground-truth safety monitor's counts.
     python sims/screwing.py --methods body_part_segmentation pose_estimation   # networks in the loop
     python sims/screwing.py --scenario_text '{safety: {speed_preset: iso}}' --out out/iso
     python sims/screwing.py --scenario_name quick --worker walk_at_tool   # an adversarial worker
+    python sims/screwing.py --quick --replay   # and a 3D replay of each run to open in a browser
 
 Writes to --out: summary.json, a CSV per run (runs/), plots of each approach's first run (plots/),
 the Diagram's .dot (and .svg where Graphviz is installed), and with --replay a self-contained 3D
