@@ -238,7 +238,8 @@ def write_replay(run: ScrewingRun, setup, path, *, fps: float = DEFAULT_FPS,
     scene.visualizer.PublishRecording()
     meshcat.SetCameraPose(_CAMERA_IN_WORLD, _TARGET_IN_WORLD)
     title = f"{run.method.title}, seed {run.seed}"
-    page = add_overlay(meshcat.StaticHtml(), overlay_html(title, frames, rate))
+    page = add_overlay(meshcat.StaticHtml(),
+                       overlay_html(title, frames, rate, envelope=draw_envelope))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(page)

@@ -107,17 +107,19 @@ def _css_colour(state: CapState) -> str:
     return f"rgb({round(255 * r)},{round(255 * g)},{round(255 * b)})"
 
 
-def overlay_html(title: str, frames: list[FrameText], fps: float) -> str:
-    """A <div> and a <script> to put before </body> of a Meshcat page: the title, a colour key,
-    and the line of the frame at the animation's current time (the last frame at or before it,
-    as the animation's own discrete tracks hold)."""
+def overlay_html(title: str, frames: list[FrameText], fps: float, *,
+                 envelope: bool = True) -> str:
+    """A <div> and a <script> to put before </body> of a Meshcat page: the title, the envelope's
+    colour key (where the page draws one), and the line of the frame at the animation's current
+    time (the last frame at or before it, as the animation's own discrete tracks hold)."""
     lines = [frame.line() for frame in frames]
     colours = [_css_colour(frame.state) for frame in frames]
-    key = "".join(f'<span style="{_SWATCH.format(_css_colour(s))}"></span>{s.value}'
-                  for s in CapState)
+    key = "   S_p envelope:" + "".join(
+        f'<span style="{_SWATCH.format(_css_colour(s))}"></span>{s.value}' for s in CapState)
+    key = key if envelope else ""
     data = json.dumps({"fps": fps, "lines": lines, "colours": colours})
     return f"""
-<div id="hrsf-overlay" style="{_OVERLAY_STYLE}"><b>{html.escape(title)}</b>   S_p envelope:{key}
+<div id="hrsf-overlay" style="{_OVERLAY_STYLE}"><b>{html.escape(title)}</b>{key}
 <span id="hrsf-line">{html.escape(lines[0])}</span></div>
 <script>
 (function () {{

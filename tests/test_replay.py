@@ -19,7 +19,7 @@ from conftest import load_sim
 from hrsf_drake.diagrams.replay import hull_parts
 from hrsf_drake.mannequin import worker_model_name
 from hrsf_drake.replay_frames import (
-    DEFAULT_FPS, CapState, FrameText, add_overlay, cap_state, frame_times, held)
+    DEFAULT_FPS, CapState, FrameText, add_overlay, cap_state, frame_times, held, overlay_html)
 from replay_browser import ReplayPage
 
 METHOD = "oracle_body_part_segmentation"
@@ -67,6 +67,10 @@ def test_frame_text_and_overlay():
         "t =   0.00 s   speed cap 0.050 m/s (reduced)   fail-safe")
     assert add_overlay("<html><body>x</body></html>", "<i>o</i>") == (
         "<html><body>x<i>o</i></body></html>")
+    frames = [frame, nobody]
+    assert "S_p envelope:" in overlay_html("T", frames, 30.0)
+    assert "S_p envelope:" not in overlay_html("T", frames, 30.0, envelope=False)
+    assert "<b>a &lt;b&gt;</b>" in overlay_html("a <b>", frames, 30.0)
     with pytest.raises(ValueError, match="no </body>"):
         add_overlay("<html>", "o")
 
