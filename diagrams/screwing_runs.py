@@ -25,7 +25,8 @@ from hrsf_drake.diagrams.judge import declared_reaction, judge_contact_events, j
 from hrsf_drake.diagrams.ssm_terms import limiting_slot_terms
 from hrsf_drake.diagrams.truth_monitors import TRUTH_HUMAN_POSITION, TRUTH_ROBOT_STATE
 from hrsf_drake.diagrams.hrsf_screwing import (
-    CONTACT_PEAKS, HrsfScrewingDiagram, StudySetup, Timing, build_hrsf_screwing_diagram)
+    CONTACT_PEAKS, WORKER_POSITION, HrsfScrewingDiagram, StudySetup, Timing,
+    build_hrsf_screwing_diagram)
 
 # The simulation advances in chunks of this many seconds between checks for the cycle's end.
 _CHUNK = 0.5
@@ -60,6 +61,9 @@ class ScrewingRun:
     # A network approach's "<backend> inference, <renderer> renderer" (None for the others): the
     # GL and VTK images differ slightly, and so may the results.
     network_inference: str | None = None
+    # The workers' positions (the human plant's q; a physical worker's instance q), (times, values
+    # (k x N)) at the judge's period, for a replay in a browser (diagrams/replay.py).
+    worker_positions: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def realtime_factor(self) -> float:
@@ -172,14 +176,17 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
     except ValueError:
         cycle = None
     replay_wall = 0.0
+    worker_positions = None
     if parts.truth_replay is not None:
         replayed = parts.truth_replay.replay(logs, t)
-        for name in (TRUTH_ROBOT_STATE, TRUTH_HUMAN_POSITION):  # its input, not a result
-            del logs[name]
+        # Its input, not a result: out of the logs (the workers' positions kept for a replay).
+        del logs[TRUTH_ROBOT_STATE]
+        worker_positions = logs.pop(TRUTH_HUMAN_POSITION)
         logs.update(replayed.logs)
         monitor, replay_wall = replayed.report, replayed.wall_time
     else:
         monitor = read("safety_monitor.report")
+        worker_positions = logs.pop(WORKER_POSITION, None)  # a physical worker's
     s_p = None
     if parts.ssm_parameters is not None:
         s_p = parts.ssm_parameters.terms(math.inf).total
@@ -199,7 +206,7 @@ def simulate_screwing(setup: StudySetup, method: SafetyMethod, seed: int, *,
                        protective_distance=s_p, monitor=monitor, logs=logs,
                        contact_peaks=contact_peaks, collision_stop_time=stop_time,
                        contact_events=events, contact_verdicts=verdicts,
-                       replay_wall_time=replay_wall,
+                       replay_wall_time=replay_wall, worker_positions=worker_positions,
                        judge=judge_logged_run(logs, scenario, setup.preset,
                                               declared_reaction(method, scenario),
                                               contact_verdicts=verdicts),

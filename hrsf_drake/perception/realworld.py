@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from hrsf_drake.body_regions import BodyRegion
+from hrsf_drake.camera_config import CameraConfig
 from hrsf_drake.perception import litert_models
 from hrsf_drake.perception.blazepose import LANDMARK_NAMES, BlazePose, Pose
 from hrsf_drake.perception.extraction import KEYPOINT_NAMES, REGIONS
@@ -203,7 +204,10 @@ def load(method, folder=None):
     from hrsf_drake.perception.weights import LoadedModel
 
     net = RealWorldNet(folder, wants_mask=method.spec.wants_mask)
-    metadata = {"input_size": [0, 0], "thresholds": dict(THRESHOLDS),
+    # The models take an image of any size; "input_size" is the camera's default resolution, into
+    # which photographs are fitted (`detect.letterbox`) as for the trained networks.
+    camera = CameraConfig()
+    metadata = {"input_size": [camera.width, camera.height], "thresholds": dict(THRESHOLDS),
                 "backend": "litert", "models": "mediapipe 0.10.14 (Apache-2.0)"}
     path = Path(folder) if folder is not None else litert_models.models_folder()
     return LoadedModel(method, net, metadata, path)

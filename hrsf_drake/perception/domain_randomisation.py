@@ -1,0 +1,119 @@
+"""Domain randomisation of training frames: what the renderer does not vary, varied at training time.
+
+The renderer (`scene_sampling`) draws flat-coloured clothing, plain boxes as clutter and a uniform
+background colour; real cells have textured walls, floors, clothes and machines. So that the
+networks learn the person's shape rather than the renderer's flat shading, a training frame may get
+
+- `replace_background`: every pixel outside the person (the robot, the cell and the background
+  alike, so the network cannot learn "whatever is not flat is the person") replaced by a
+  procedural texture;
+- `modulate_person`: the person's pixels multiplied by a smooth texture of gains (printed cloth,
+  folds, uneven light), keeping their outline.
+
+The textures (`procedural_texture`) are a pure function of the generator: smooth colour noise at a
+random scale, stripes at a random angle and period, a checkerboard, each with random colours, or a
+random crop of a real photograph (`REAL_PHOTOS`: scikit-image's sample images that show no person,
+all CC0 or public domain, as their docstrings in `skimage.data` say), tinted, flipped and scaled;
+each with a little noise. The photographs of people in the same packages (`skimage.data.astronaut`,
+`camera`, matplotlib's `grace_hopper.jpg`) are kept out: they are the sim-to-real test images.
+Plain numpy and OpenCV: no Drake, no torch.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import cv2
+import numpy as np
+
+TEXTURE_KINDS = ("noise", "stripes", "checker", "photo")
+# scikit-image sample images without a person (skimage.data.<name>(); licences in its docstrings:
+# brick, grass, gravel CC0 (cc0textures.com); coffee, chelsea CC0; rocket public domain (SpaceX);
+# hubble_deep_field public domain (NASA); coins, page, clock, moon: "no copyright restrictions").
+REAL_PHOTOS = ("brick", "grass", "gravel", "coffee", "chelsea", "rocket", "hubble_deep_field",
+               "coins", "page", "clock", "moon")
+
+
+@functools.lru_cache(maxsize=1)
+def real_photos() -> tuple[np.ndarray, ...]:
+    """The `REAL_PHOTOS` as H x W x 3 uint8 arrays (loaded once)."""
+    import skimage.data  # noqa: PLC0415 - only training needs it
+
+    photos = []
+    for name in REAL_PHOTOS:
+        image = np.asarray(getattr(skimage.data, name)())
+        if image.ndim == 2:
+            image = np.repeat(image[..., None], 3, axis=2)
+        photos.append(np.ascontiguousarray(image[..., :3], dtype=np.uint8))
+    return tuple(photos)
+
+
+def _photo_texture(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
+    photos = real_photos()
+    photo = photos[int(rng.integers(len(photos)))]
+    ph, pw = photo.shape[:2]
+    scale = rng.uniform(0.3, 1.0)
+    ch = max(8, int(min(ph, pw * height / width) * scale))
+    cw = max(8, int(ch * width / height))
+    y0, x0 = int(rng.integers(0, ph - ch + 1)), int(rng.integers(0, pw - cw + 1))
+    crop = photo[y0:y0 + ch, x0:x0 + cw]
+    if rng.random() < 0.5:
+        crop = crop[:, ::-1]
+    texture = cv2.resize(np.ascontiguousarray(crop), (width, height),
+                         interpolation=cv2.INTER_LINEAR).astype(np.float32)
+    return texture * rng.uniform(0.6, 1.3, 3) + rng.uniform(-30, 30, 3)
+
+
+def procedural_texture(rng: np.random.Generator, height: int, width: int) -> np.ndarray:
+    """An (height, width, 3) uint8 texture of a random kind (see the module docstring)."""
+    kind = TEXTURE_KINDS[int(rng.integers(len(TEXTURE_KINDS)))]
+    if kind == "photo":
+        texture = _photo_texture(rng, height, width)
+    elif kind == "noise":
+        cells = int(rng.integers(2, 24))
+        low = rng.uniform(0, 255, (cells, max(2, int(cells * width / height)), 3))
+        texture = cv2.resize(low.astype(np.float32), (width, height),
+                             interpolation=cv2.INTER_CUBIC)
+    else:
+        a, b = rng.uniform(0, 255, 3), rng.uniform(0, 255, 3)
+        period = rng.uniform(6, 80)
+        y, x = np.mgrid[0:height, 0:width].astype(np.float32)
+        angle = rng.uniform(0, np.pi)
+        u = (x * np.cos(angle) + y * np.sin(angle)) / period
+        if kind == "stripes":
+            mix = (np.sin(2 * np.pi * u) > rng.uniform(-0.6, 0.6)).astype(np.float32)
+        else:
+            v = (-x * np.sin(angle) + y * np.cos(angle)) / period
+            mix = ((np.floor(u) + np.floor(v)) % 2).astype(np.float32)
+        mix = cv2.GaussianBlur(mix, (0, 0), rng.uniform(0.3, 2.0))
+        texture = mix[..., None] * a + (1 - mix[..., None]) * b
+    texture = texture + rng.normal(0, rng.uniform(0, 12), texture.shape)
+    return np.clip(texture, 0, 255).astype(np.uint8)
+
+
+def replace_background(rng: np.random.Generator, color: np.ndarray,
+                       parts: np.ndarray) -> np.ndarray:
+    """`color` with every pixel whose part label is 0 (not the person) taken from a new texture."""
+    h, w = parts.shape
+    texture = procedural_texture(rng, h, w)
+    return np.where((parts == 0)[..., None], texture, color)
+
+
+def modulate_person(rng: np.random.Generator, color: np.ndarray, parts: np.ndarray) -> np.ndarray:
+    """`color` with the person's pixels (part label > 0) multiplied by gains of 0.55 to 1.45 from a
+    texture, so that the outline stays and the flat shading goes."""
+    h, w = parts.shape
+    gains = 0.55 + 0.9 * procedural_texture(rng, h, w).astype(np.float32) / 255.0
+    person = (parts > 0)[..., None]
+    modulated = np.clip(color.astype(np.float32) * gains, 0, 255).astype(np.uint8)
+    return np.where(person, modulated, color)
+
+
+def randomise(rng: np.random.Generator, color: np.ndarray, parts: np.ndarray, *,
+              background_probability: float, person_probability: float) -> np.ndarray:
+    """`color` with the background replaced and the person modulated, each with its probability."""
+    if rng.random() < background_probability:
+        color = replace_background(rng, color, parts)
+    if rng.random() < person_probability:
+        color = modulate_person(rng, color, parts)
+    return color
