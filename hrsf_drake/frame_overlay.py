@@ -39,9 +39,11 @@ def _project(points_W: np.ndarray, intrinsics: CameraIntrinsics, X_WC: np.ndarra
 def draw_overlay(color: np.ndarray | None, intrinsics: CameraIntrinsics, *,
                  prediction: Prediction2D | None = None,
                  points: Sequence[tuple[str, np.ndarray]] = (), X_WC: np.ndarray | None = None,
-                 caption: str = "", failed: bool = False) -> np.ndarray:
-    """An RGB uint8 image (H + banner) x W: `color` (grey where None) with the prediction and the
-    named 3D `points` (name, p_W) drawn, and `caption` on a banner, red when `failed`."""
+                 caption: str = "", failed: bool = False,
+                 keypoint_threshold: float = 0.3) -> np.ndarray:
+    """An RGB uint8 image (H + banner) x W: `color` (grey where None) with the prediction (its
+    keypoints from `keypoint_threshold` up) and the named 3D `points` (name, p_W) drawn, and
+    `caption` on a banner, red when `failed`."""
     k = intrinsics
     if color is None:
         image = np.full((k.height, k.width, 3), 96, dtype=np.uint8)
@@ -62,7 +64,8 @@ def draw_overlay(color: np.ndarray | None, intrinsics: CameraIntrinsics, *,
         if prediction.keypoints is not None:
             scores = prediction.keypoint_scores
             for j, (u, v) in enumerate(np.asarray(prediction.keypoints, dtype=float)):
-                if np.isfinite(u) and np.isfinite(v) and (scores is None or scores[j] >= 0.3):
+                if np.isfinite(u) and np.isfinite(v) and (scores is None or
+                                                          scores[j] >= keypoint_threshold):
                     cv2.circle(image, (int(round(u)), int(round(v))), 3, (0, 200, 255), -1)
     if points and X_WC is not None:
         uv = _project(np.array([p for _, p in points]), k, X_WC)

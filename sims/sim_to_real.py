@@ -47,7 +47,7 @@ def run(*, methods: list[Method] | None = None, weights_dir: str | Path | None =
         references[photo.name] = Reference(
             m.person_mask if m.summary["person_found"] else None,
             k.keypoints if k.summary["person_found"] else None,
-            pose_ref.detector.thresholds.keypoint)
+            pose_ref.keypoint_threshold)
     rows = []
     for method in methods:
         weights = None
@@ -63,12 +63,12 @@ def run(*, methods: list[Method] | None = None, weights_dir: str | Path | None =
                    "person_pixels": (float(found.person_mask.mean())
                                      if found.person_mask is not None else None),
                    **agreement(found.summary, found.person_mask, found.keypoints,
-                               detector.detector.thresholds.keypoint, references[photo.name])}
+                               detector.keypoint_threshold, references[photo.name])}
             rows.append(row)
             if out is not None:
                 folder = Path(out) / "overlays"
                 folder.mkdir(parents=True, exist_ok=True)
-                drawn = overlay(image, method, found.prediction, found.letterbox, found.summary)
+                drawn = overlay(image, method, found, detector.keypoint_threshold)
                 cv2.imwrite(str(folder / f"{photo.name}_{method.value}.png"), drawn[:, :, ::-1])
     result = {"label": label, "weights_dir": str(weights_dir) if weights_dir else None,
               "photos": {p.name: {"source": p.source, "licence": p.licence,

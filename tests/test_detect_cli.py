@@ -73,7 +73,7 @@ def test_every_method_finds_the_rendered_worker_in_photo_pixels(method, photos, 
     for u, v, _ in r["keypoints"].values():
         assert truth[0] - 30 <= u <= truth[2] + 30 and truth[1] - 30 <= v <= truth[3] + 30
     overlay = cv2.imread(r["overlay"])
-    assert overlay.shape[:2] == (480, 896)
+    assert overlay.shape[:2] == (480 + 16, 896)  # the photograph under the caption banner
 
 
 def test_json_output_and_choices_through_the_command_line(photos):

@@ -31,6 +31,7 @@ import cv2
 import numpy as np
 
 from hrsf_drake.camera_config import CameraIntrinsics
+from hrsf_drake.frame_overlay import draw_overlay
 from hrsf_drake.perception import extraction
 from hrsf_drake.perception.ground_truth import box_from_mask
 from hrsf_drake.perception.inference import Detector
@@ -58,6 +59,25 @@ class Letterbox:
         sh, sw = int(round(h * self.scale)), int(round(w * self.scale))
         inner = image[self.dy:self.dy + sh, self.dx:self.dx + sw]
         return cv2.resize(inner, (w, h), interpolation=cv2.INTER_NEAREST)
+
+    def to_photo_prediction(self, prediction: Prediction2D) -> Prediction2D:
+        """`prediction` (in the camera's frame) in the photograph's pixels: boxes clipped to it."""
+        h, w = self.photo_size
+        boxes = None
+        if prediction.boxes is not None:
+            corners = self.to_photo(np.reshape(prediction.boxes, (-1, 2)))
+            boxes = np.clip(corners, 0, [w - 1, h - 1]).reshape(-1, 4)
+        dense = {k: None if getattr(prediction, k) is None
+                 else self.crop(getattr(prediction, k).astype(np.float32 if k.endswith(
+                     ("prob", "confidence")) else np.uint8))
+                 for k in ("mask", "mask_prob", "parts", "part_confidence")}
+        if dense["mask"] is not None:
+            dense["mask"] = dense["mask"] > 0
+        return Prediction2D(
+            boxes=boxes, box_scores=prediction.box_scores,
+            keypoints=None if prediction.keypoints is None else self.to_photo(
+                prediction.keypoints),
+            keypoint_scores=prediction.keypoint_scores, **dense)
 
 
 def read_image(path: str | Path) -> np.ndarray:
@@ -97,60 +117,46 @@ def _detected(method: Method, prediction: Prediction2D, image_shape,
     return bool(extracted.detected)
 
 
-def describe(method: Method, prediction: Prediction2D, box: Letterbox, image_shape,
+def describe(photo_prediction: Prediction2D, person_found: bool,
              keypoint_threshold: float) -> dict:
-    """One image's result in the photograph's pixels (see the module docstring)."""
-    result: dict = {"person_found": _detected(method, prediction, image_shape,
-                                              keypoint_threshold), "boxes": [],
-                    "keypoints": {}, "region_share": {}}
-    if prediction.boxes is not None:
-        h, w = box.photo_size
-        for b, s in zip(prediction.boxes, prediction.box_scores):
-            corners = np.clip(box.to_photo(np.reshape(b, (2, 2))), 0, [w - 1, h - 1]).ravel()
-            result["boxes"].append([round(float(v), 1) for v in corners] + [round(float(s), 3)])
-    dense = prediction.parts if prediction.parts is not None else prediction.mask
+    """One image's result from its prediction in the photograph's pixels (see the module
+    docstring)."""
+    p = photo_prediction
+    result: dict = {"person_found": person_found, "boxes": [], "keypoints": {},
+                    "region_share": {}}
+    if p.boxes is not None:
+        result["boxes"] = [[round(float(v), 1) for v in b] + [round(float(s), 3)]
+                           for b, s in zip(p.boxes, p.box_scores)]
+    dense = p.parts if p.parts is not None else p.mask
     if dense is not None:
-        photo = box.crop(dense.astype(np.uint8))
-        found = box_from_mask(photo > 0)
+        labels = dense.astype(np.uint8)
+        found = box_from_mask(labels > 0)
         if found is not None and not result["boxes"]:
             result["boxes"].append([float(v) for v in found])
-        if prediction.parts is not None:
-            counts = np.bincount(photo.ravel(), minlength=extraction.NUM_PART_CLASSES)
-            result["region_share"] = {region.value: round(float(counts[i + 1]) / photo.size, 5)
+        if p.parts is not None:
+            counts = np.bincount(labels.ravel(), minlength=extraction.NUM_PART_CLASSES)
+            result["region_share"] = {region.value: round(float(counts[i + 1]) / labels.size, 5)
                                       for i, region in enumerate(extraction.REGIONS)
                                       if counts[i + 1]}
         else:
-            result["region_share"] = {"person": round(float((photo > 0).mean()), 5)}
-    if prediction.keypoints is not None:
-        uv = box.to_photo(prediction.keypoints)
-        for name, (u, v), s in zip(extraction.KEYPOINT_NAMES, uv, prediction.keypoint_scores):
+            result["region_share"] = {"person": round(float((labels > 0).mean()), 5)}
+    if p.keypoints is not None:
+        for name, (u, v), s in zip(extraction.KEYPOINT_NAMES, p.keypoints, p.keypoint_scores):
             if s >= keypoint_threshold:
                 result["keypoints"][name] = [round(float(u), 1), round(float(v), 1),
                                              round(float(s), 3)]
     return result
 
 
-def overlay(photo: np.ndarray, method: Method, prediction: Prediction2D, box: Letterbox,
-            result: dict) -> np.ndarray:
-    """The photograph (RGB) with the mask or part map tinted, boxes and keypoints drawn."""
-    out = photo.astype(np.float32)
-    dense = prediction.parts if prediction.parts is not None else prediction.mask
-    if dense is not None:
-        labels = box.crop(dense.astype(np.uint8))
-        palette = np.array([[0, 0, 0]] + [cv2.cvtColor(np.uint8([[[int(180 * i / 12), 220, 255]]]),
-                                                       cv2.COLOR_HSV2RGB)[0, 0]
-                                          for i in range(extraction.NUM_PART_CLASSES - 1)], float)
-        tint = palette[np.clip(labels, 0, len(palette) - 1)]
-        on = labels > 0
-        out[on] = 0.45 * out[on] + 0.55 * tint[on]
-    out = np.clip(out, 0, 255).astype(np.uint8)
-    for b in result["boxes"]:
-        cv2.rectangle(out, (int(b[0]), int(b[1])), (int(b[2]), int(b[3])), (255, 40, 40), 2)
-    for u, v, _ in result["keypoints"].values():
-        cv2.circle(out, (int(u), int(v)), 3, (40, 255, 40), -1)
-    text = f"{method.value}: {'person' if result['person_found'] else 'no person'}"
-    cv2.putText(out, text, (5, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 0), 1)
-    return out
+def overlay(photo: np.ndarray, method: Method, result: "PhotoResult",
+            keypoint_threshold: float) -> np.ndarray:
+    """The photograph (RGB) with what the method found drawn (`frame_overlay.draw_overlay`) under
+    a caption banner."""
+    h, w = photo.shape[:2]
+    size = CameraIntrinsics(width=w, height=h, fx=float(w), fy=float(w), cx=w / 2, cy=h / 2)
+    found = "person" if result.summary["person_found"] else "no person"
+    return draw_overlay(photo, size, prediction=result.photo_prediction,
+                        caption=f"{method.value}: {found}", keypoint_threshold=keypoint_threshold)
 
 
 @dataclasses.dataclass
@@ -161,8 +167,7 @@ class PhotoResult:
     summary: dict
     person_mask: np.ndarray | None
     keypoints: np.ndarray | None
-    prediction: Prediction2D
-    letterbox: Letterbox
+    photo_prediction: Prediction2D
 
 
 class PhotoDetector:
@@ -176,15 +181,19 @@ class PhotoDetector:
     def __call__(self, photo: np.ndarray) -> PhotoResult:
         image, box = letterbox(photo, self.model.input_size)
         prediction = self.detector.predict(image)
-        summary = describe(self.method, prediction, box, image.shape,
-                           self.detector.thresholds.keypoint)
-        dense = prediction.parts if prediction.parts is not None else prediction.mask
-        mask = box.crop(dense.astype(np.uint8)) > 0 if dense is not None else None
-        keypoints = None
-        if prediction.keypoints is not None:
-            keypoints = np.column_stack([box.to_photo(prediction.keypoints),
-                                         prediction.keypoint_scores])
-        return PhotoResult(summary, mask, keypoints, prediction, box)
+        # The method's rule on its own input (the camera's frame), the rest in the photo's pixels.
+        found = _detected(self.method, prediction, image.shape, self.keypoint_threshold)
+        p = box.to_photo_prediction(prediction)
+        summary = describe(p, found, self.keypoint_threshold)
+        dense = p.parts if p.parts is not None else p.mask
+        mask = dense > 0 if dense is not None else None
+        keypoints = (np.column_stack([p.keypoints, p.keypoint_scores])
+                     if p.keypoints is not None else None)
+        return PhotoResult(summary, mask, keypoints, p)
+
+    @property
+    def keypoint_threshold(self) -> float:
+        return self.detector.thresholds.keypoint
 
 
 def run(method: Method, paths: list[str], *, overlay_dir: str | Path | None = None,
@@ -199,7 +208,7 @@ def run(method: Method, paths: list[str], *, overlay_dir: str | Path | None = No
             folder = Path(overlay_dir)
             folder.mkdir(parents=True, exist_ok=True)
             target = folder / f"{Path(path).stem}_{method.value}.png"
-            drawn = overlay(photo, method, found.prediction, found.letterbox, result)
+            drawn = overlay(photo, method, found, detector.keypoint_threshold)
             cv2.imwrite(str(target), drawn[:, :, ::-1])
             result["overlay"] = str(target)
         results.append(result)
