@@ -26,6 +26,8 @@ import functools
 import cv2
 import numpy as np
 
+from hrsf_drake.perception.package_photos import as_rgb
+
 TEXTURE_KINDS = ("noise", "stripes", "checker", "photo")
 # scikit-image sample images without a person (skimage.data.<name>(); licences in its docstrings:
 # brick, grass, gravel CC0 (cc0textures.com); coffee, chelsea CC0; rocket public domain (SpaceX);
@@ -39,13 +41,7 @@ def real_photos() -> tuple[np.ndarray, ...]:
     """The `REAL_PHOTOS` as H x W x 3 uint8 arrays (loaded once)."""
     import skimage.data  # noqa: PLC0415 - only training needs it
 
-    photos = []
-    for name in REAL_PHOTOS:
-        image = np.asarray(getattr(skimage.data, name)())
-        if image.ndim == 2:
-            image = np.repeat(image[..., None], 3, axis=2)
-        photos.append(np.ascontiguousarray(image[..., :3], dtype=np.uint8))
-    return tuple(photos)
+    return tuple(as_rgb(getattr(skimage.data, name)()) for name in REAL_PHOTOS)
 
 
 def _photo_texture(rng: np.random.Generator, height: int, width: int) -> np.ndarray:

@@ -24,6 +24,14 @@ import importlib.metadata
 import numpy as np
 
 
+def as_rgb(image) -> np.ndarray:
+    """A package's sample image (grey H x W, or H x W x 3 / 4) as contiguous H x W x 3 RGB uint8."""
+    image = np.asarray(image)
+    if image.ndim == 2:
+        image = np.repeat(image[..., None], 3, axis=2)
+    return np.ascontiguousarray(image[..., :3], dtype=np.uint8)
+
+
 @dataclasses.dataclass(frozen=True)
 class PackagePhoto:
     name: str
@@ -36,16 +44,14 @@ class PackagePhoto:
         if self.package == "scikit-image":
             import skimage.data  # noqa: PLC0415
 
-            image = np.asarray(getattr(skimage.data, self.name)())
+            image = getattr(skimage.data, self.name)()
         else:
             import matplotlib.cbook  # noqa: PLC0415
             import matplotlib.image  # noqa: PLC0415
 
             path = matplotlib.cbook.get_sample_data(f"{self.name}.jpg", asfileobj=False)
-            image = np.asarray(matplotlib.image.imread(path))
-        if image.ndim == 2:
-            image = np.repeat(image[..., None], 3, axis=2)
-        return np.ascontiguousarray(image[..., :3], dtype=np.uint8)
+            image = matplotlib.image.imread(path)
+        return as_rgb(image)
 
     @property
     def source(self) -> str:
