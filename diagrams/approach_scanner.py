@@ -8,7 +8,7 @@ import math
 from pydrake.systems.primitives import LogVectorOutput
 
 from hrsf_drake.laser_scanner import (
-    cell_scanner_geometry, protective_field_distance, scanner_exit_margin)
+    ScannerGeometry, cell_scanner_geometry, protective_field_distance, scanner_exit_margin)
 from hrsf_drake.safety_methods import SafetyKind, SafetyMethod
 from hrsf_drake.scenario import Scenario
 from hrsf_drake.diagrams.approach_base import Approach, ApproachInputs, ApproachParts
@@ -29,18 +29,7 @@ class LaserScannerApproach(Approach):
         builder, setup, scenario = inputs.builder, inputs.setup, inputs.scenario
         config, safety = scenario.scanner, scenario.safety
         period, stopping = safety.control_period, setup.stopping_time
-        robot_reaction = machine_stopping_time(plc_delay=safety.plc_delay, control_period=period,
-                                               stopping_time=stopping)
-        plant = setup.robot_model.plant
-        field_distance = protective_field_distance(
-            robot_reaction_time=robot_reaction, response_time=config.response_time,
-            height=plant.GetFrameByName("laser_scanner").CalcPoseInWorld(
-                plant.CreateDefaultContext()).translation()[2])
-        geometry = cell_scanner_geometry(
-            setup.robot_model, scan_angle=math.radians(config.scan_angle_deg),
-            angular_resolution=math.radians(config.angular_resolution_deg),
-            max_range=config.max_range, hazard_radius=scanner_hazard_radius(setup),
-            field_distance=field_distance)
+        geometry = scanner_geometry(setup, scenario)
         scanner = builder.AddNamedSystem("laser_scanner", LaserScanner(
             geometry, setup.mannequin, scan_period=config.scan_period,
             response_time=config.response_time, full_speed=safety.full_speed,
@@ -62,3 +51,22 @@ class LaserScannerApproach(Approach):
     def declared_sensing(self, method: SafetyMethod, scenario: Scenario) -> float:
         """The scanner's response time from its data sheet, plus t_Adj."""
         return scenario.scanner.response_time + scenario.safety.plc_delay
+
+
+def scanner_geometry(setup, scenario: Scenario) -> ScannerGeometry:
+    """The scanner's beams and its ISO 13855 protective field in the study's cell (the field
+    distance from the robot's reaction time, the scanner's response time and its scan height)."""
+    config, safety = scenario.scanner, scenario.safety
+    robot_reaction = machine_stopping_time(plc_delay=safety.plc_delay,
+                                           control_period=safety.control_period,
+                                           stopping_time=setup.stopping_time)
+    plant = setup.robot_model.plant
+    field_distance = protective_field_distance(
+        robot_reaction_time=robot_reaction, response_time=config.response_time,
+        height=plant.GetFrameByName("laser_scanner").CalcPoseInWorld(
+            plant.CreateDefaultContext()).translation()[2])
+    return cell_scanner_geometry(
+        setup.robot_model, scan_angle=math.radians(config.scan_angle_deg),
+        angular_resolution=math.radians(config.angular_resolution_deg),
+        max_range=config.max_range, hazard_radius=scanner_hazard_radius(setup),
+        field_distance=field_distance)

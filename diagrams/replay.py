@@ -12,6 +12,9 @@ frame at the run's end), and adds, per frame:
   capsules, each a cylinder and two spheres), green / orange / red as the speed cap is full /
   reduced / zero (`replay_frames.CapState`); absent for approaches without S_p (laser scanner, no
   safety, human absent);
+- for the laser scanner, its protective field instead (`field_mesh`: a fan of triangles in the
+  scan plane, out to the field's edge on each beam), coloured by the cap's state as the envelope
+  is;
 - the speed cap, its state, the region, its distance and S_p as text over the scene
   (`replay_frames.overlay_html`).
 Then `Meshcat.StaticHtml()` gives the page: the scene and the animation inline, no network resource.
@@ -37,16 +40,19 @@ from pydrake.systems.rendering import MultibodyPositionToGeometryPose
 from hrsf_drake.body_slots import FAIL_SAFE, SLOT_NAMES
 from hrsf_drake.cell_model import add_robot_and_cell
 from hrsf_drake.mannequin import add_mannequin, worker_model_name
+from hrsf_drake.safety_methods import SafetyKind
 from hrsf_drake.replay_frames import (
     DEFAULT_FPS, STATE_RGBA, CapState, FrameText, add_overlay, cap_state, frame_times, held,
     overlay_html)
 from hrsf_drake.systems.protective_hull import ProtectiveHull
+from hrsf_drake.diagrams.approach_scanner import scanner_geometry
 from hrsf_drake.diagrams.screwing_runs import ScrewingRun
 
 # Meshcat paths of what the replay adds beside the visualizer's scene.
 SCENE_PREFIX = "scene"
 HULL_PATH = "/hrsf/protective_hull"
 ENVELOPE_PATH = "/hrsf/s_p_envelope"
+FIELD_PATH = "/hrsf/laser_field"
 _HULL_RGBA = Rgba(0.35, 0.35, 0.4, 0.35)
 # A view of the cell from above its open side, where the worker comes in.
 _CAMERA_IN_WORLD = np.array([5.2, -2.6, 3.4])
@@ -171,6 +177,22 @@ def hull_parts(hull_type: str, hull_value, grow: float = 0.0) -> list[HullPart]:
     return parts
 
 
+def field_mesh(geometry) -> tuple[np.ndarray, np.ndarray]:
+    """The scanner's protective field (`laser_scanner.ScannerGeometry`) as a triangle fan in its
+    scan plane: vertices (3 x (M + 1): the scanner's origin, then the field's edge on each of the M
+    beams) and faces (3 x (M - 1), each two neighbouring beams and the origin; a 360 degree scan
+    also closes the fan)."""
+    ends = geometry.origin_W + geometry.field[:, None] * geometry.directions_W
+    vertices = np.vstack([geometry.origin_W, ends]).T
+    m = len(ends)
+    faces = [[0, i, i + 1] for i in range(1, m)]
+    spacing = np.arccos(np.clip(geometry.directions_W[0] @ geometry.directions_W[1], -1, 1)) \
+        if m > 1 else 0.0
+    if m > 2 and (m + 0.5) * spacing >= 2 * math.pi:
+        faces.append([0, m, 1])
+    return vertices, np.asarray(faces, dtype=np.int32).T.copy(order="F")
+
+
 def _unit_shape(kind: str):
     return {"box": Box(1.0, 1.0, 1.0), "cylinder": Cylinder(1.0, 1.0), "sphere": Sphere(1.0)}[kind]
 
@@ -213,6 +235,12 @@ def write_replay(run: ScrewingRun, setup, path, *, fps: float = DEFAULT_FPS,
         hull.get_input_port().FixValue(hull_context, q_hull[:, k])
         return hull_port.Eval(hull_context)
     draw_envelope = run.protective_distance is not None
+    draw_field = run.method.kind is SafetyKind.SCANNER
+    if draw_field:
+        vertices, faces = field_mesh(scanner_geometry(setup, setup.scenario))
+        for state_ in CapState:
+            meshcat.SetTriangleMesh(f"{FIELD_PATH}/{state_.value}", vertices, faces,
+                                    Rgba(*STATE_RGBA[state_]))
     for part in hull_parts(hull_type, hull_at(0)):
         shape = _unit_shape(part.kind)
         meshcat.SetObject(f"{HULL_PATH}/{part.name}", shape, _HULL_RGBA)
@@ -225,9 +253,12 @@ def write_replay(run: ScrewingRun, setup, path, *, fps: float = DEFAULT_FPS,
         value = hull_at(k)
         for part in hull_parts(hull_type, value):
             _place(animation, k, f"{HULL_PATH}/{part.name}", part)
+        frame = frames[k]
+        for state_ in CapState if draw_field else ():
+            animation.SetProperty(k, f"{FIELD_PATH}/{state_.value}", "visible",
+                                  frame.state == state_)
         if not draw_envelope:
             continue
-        frame = frames[k]
         s_p = frame.s_p if math.isfinite(frame.s_p) else run.protective_distance
         for part in hull_parts(hull_type, value, s_p):
             _place(animation, k, f"{ENVELOPE_PATH}/{part.name}", part)
@@ -239,7 +270,8 @@ def write_replay(run: ScrewingRun, setup, path, *, fps: float = DEFAULT_FPS,
     meshcat.SetCameraPose(_CAMERA_IN_WORLD, _TARGET_IN_WORLD)
     title = f"{run.method.title}, seed {run.seed}"
     page = add_overlay(meshcat.StaticHtml(),
-                       overlay_html(title, frames, rate, envelope=draw_envelope))
+                       overlay_html(title, frames, rate, key="S_p envelope" if draw_envelope
+                                    else "protective field" if draw_field else None))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(page)

@@ -108,15 +108,15 @@ def _css_colour(state: CapState) -> str:
 
 
 def overlay_html(title: str, frames: list[FrameText], fps: float, *,
-                 envelope: bool = True) -> str:
-    """A <div> and a <script> to put before </body> of a Meshcat page: the title, the envelope's
-    colour key (where the page draws one), and the line of the frame at the animation's current
-    time (the last frame at or before it, as the animation's own discrete tracks hold)."""
+                 key: str | None = "S_p envelope") -> str:
+    """A <div> and a <script> to put before </body> of a Meshcat page: the title, the colour key
+    of what the page colours by the cap's state (`key`: its name, e.g. the S_p envelope or the
+    scanner's protective field; None: nothing), and the line of the frame at the animation's
+    current time (the last frame at or before it, as the animation's own discrete tracks hold)."""
     lines = [frame.line() for frame in frames]
     colours = [_css_colour(frame.state) for frame in frames]
-    key = "   S_p envelope:" + "".join(
+    key = "" if key is None else f"   {html.escape(key)}:" + "".join(
         f'<span style="{_SWATCH.format(_css_colour(s))}"></span>{s.value}' for s in CapState)
-    key = key if envelope else ""
     data = json.dumps({"fps": fps, "lines": lines, "colours": colours})
     return f"""
 <div id="hrsf-overlay" style="{_OVERLAY_STYLE}"><b>{html.escape(title)}</b>{key}

@@ -16,13 +16,15 @@ import numpy as np
 import pytest
 
 from conftest import load_sim
-from hrsf_drake.diagrams.replay import hull_parts
+from hrsf_drake.diagrams.replay import field_mesh, hull_parts
+from hrsf_drake.laser_scanner import ScannerGeometry
 from hrsf_drake.mannequin import worker_model_name
 from hrsf_drake.replay_frames import (
     DEFAULT_FPS, CapState, FrameText, add_overlay, cap_state, frame_times, held, overlay_html)
 from replay_browser import ReplayPage
 
 METHOD = "oracle_body_part_segmentation"
+SCANNER = "laser_scanner"
 ROBOT_MODEL = "iiwa7"  # the quick scenario's robot (hrsf_drake/robots.py)
 
 
@@ -69,7 +71,8 @@ def test_frame_text_and_overlay():
         "<html><body>x<i>o</i></body></html>")
     frames = [frame, nobody]
     assert "S_p envelope:" in overlay_html("T", frames, 30.0)
-    assert "S_p envelope:" not in overlay_html("T", frames, 30.0, envelope=False)
+    assert "S_p envelope:" not in overlay_html("T", frames, 30.0, key=None)
+    assert "protective field:" in overlay_html("T", frames, 30.0, key="protective field")
     assert "<b>a &lt;b&gt;</b>" in overlay_html("a <b>", frames, 30.0)
     with pytest.raises(ValueError, match="no </body>"):
         add_overlay("<html>", "o")
@@ -94,6 +97,24 @@ def test_hull_parts_draw_the_grown_cuboid_and_capsules():
     assert point.scale == pytest.approx((0.1, 0.1, 1e-6))
 
 
+def test_field_mesh_is_a_fan_out_to_the_field_s_edge():
+    angles = np.radians([0.0, 90.0, 180.0])
+    directions = np.stack([np.cos(angles), np.sin(angles), np.zeros(3)], axis=1)
+    geometry = ScannerGeometry(origin_W=np.array([1.0, 2.0, 0.2]), directions_W=directions,
+                               field=np.array([1.0, 2.0, 0.5]), field_distance=1.0,
+                               static_range=np.full(3, np.inf))
+    vertices, faces = field_mesh(geometry)
+    np.testing.assert_allclose(vertices.T, [[1.0, 2.0, 0.2], [2.0, 2.0, 0.2], [1.0, 4.0, 0.2],
+                                            [0.5, 2.0, 0.2]], atol=1e-12)
+    assert faces.dtype == np.int32 and faces.T.tolist() == [[0, 1, 2], [0, 2, 3]]
+    # A full turn (four beams 90 degrees apart) closes the fan.
+    angles = np.radians([0.0, 90.0, 180.0, 270.0])
+    full = ScannerGeometry(origin_W=np.zeros(3), directions_W=np.stack(
+        [np.cos(angles), np.sin(angles), np.zeros(4)], axis=1), field=np.ones(4),
+        field_distance=1.0, static_range=np.full(4, np.inf))
+    assert field_mesh(full)[1].T.tolist() == [[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]]
+
+
 # One short run with --replay, in a browser.
 
 @pytest.fixture(scope="module")
@@ -101,26 +122,35 @@ def replay_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("replay")
     stdout = io.StringIO()
     with redirect_stdout(stdout):
-        code = load_sim("screwing").main(["--quick", "--methods", METHOD, "--out", str(out),
-                                          "--no-progress", "--replay"])
+        code = load_sim("screwing").main(["--quick", "--methods", METHOD, SCANNER, "--out",
+                                          str(out), "--no-progress", "--replay"])
     assert code == 0, stdout.getvalue()
     summary = json.loads((out / "summary.json").read_text())
-    with (out / "runs" / f"{METHOD}_seed0.csv").open() as f:
-        rows = list(csv.DictReader(f))
+    rows = {}
+    for method in (METHOD, SCANNER):
+        with (out / "runs" / f"{method}_seed0.csv").open() as f:
+            rows[method] = list(csv.DictReader(f))
     return out, summary, rows
 
 
-@pytest.fixture(scope="module")
-def page(replay_run):
+def _run_summary(summary, method):
+    (entry,) = [m for m in summary["methods"] if m["method"] == method]
+    (run,) = entry["runs"]
+    return run
+
+
+@pytest.fixture(scope="module", params=[METHOD, SCANNER])
+def any_page(request, replay_run):
     out, _, _ = replay_run
-    replay = ReplayPage(out / "replay" / f"{METHOD}_seed0.html")
-    yield replay
+    replay = ReplayPage(out / "replay" / f"{request.param}_seed0.html")
+    yield request.param, replay
     replay.close()
 
 
 def test_the_replay_file_is_written_per_run_and_needs_no_network(replay_run):
     out, _, _ = replay_run
-    assert sorted(p.name for p in (out / "replay").iterdir()) == [f"{METHOD}_seed0.html"]
+    assert sorted(p.name for p in (out / "replay").iterdir()) == [f"{SCANNER}_seed0.html",
+                                                                   f"{METHOD}_seed0.html"]
     text = (out / "replay" / f"{METHOD}_seed0.html").read_text()
     # No element loads a file (the scripts and the scene are inline; the browser test refuses
     # every request). Only the bundled WebXR button's code names a web address, as a link.
@@ -128,14 +158,15 @@ def test_the_replay_file_is_written_per_run_and_needs_no_network(replay_run):
     assert 'id="hrsf-overlay"' in text
 
 
-def test_the_browser_draws_the_scene_for_the_run_s_duration(page, replay_run, tmp_path):
+def test_the_browser_draws_the_scene_for_the_run_s_duration(any_page, replay_run, tmp_path):
+    method, page = any_page
     _, summary, _ = replay_run
-    (run,) = summary["methods"][0]["runs"]
+    run = _run_summary(summary, method)
     assert page.evaluate("!!document.querySelector('#meshcat-pane canvas')")
     assert page.evaluate("!!document.querySelector('#meshcat-pane canvas').getContext('webgl2') "
                          "|| !!document.querySelector('#meshcat-pane canvas').getContext('webgl')")
     for name in (ROBOT_MODEL, worker_model_name(0), "iiwa_link_7", "head", "protective_hull",
-                 "s_p_envelope"):
+                 "s_p_envelope" if method == METHOD else "laser_field"):
         assert page.evaluate("(n) => !!viewer.scene.getObjectByName(n)", name), name
     duration = page.evaluate("viewer.animator.duration")
     assert duration == pytest.approx(run["simulated_time_s"], abs=1e-6)
@@ -158,10 +189,22 @@ def test_the_browser_draws_the_scene_for_the_run_s_duration(page, replay_run, tm
     assert page.problems() == []
 
 
-def test_the_envelope_colour_and_the_text_follow_the_speed_cap(page, replay_run):
-    _, summary, rows = replay_run
+def test_the_envelope_or_field_colour_and_the_text_follow_the_speed_cap(any_page, replay_run):
+    """On the HRSF page the S_p envelope, on the scanner's the protective field (and no envelope)
+    is drawn in the colour of the cap's state at every frame."""
+    method, page = any_page
+    _, summary, all_rows = replay_run
+    rows = all_rows[method]
     full_speed = summary["full_speed_m_per_s"]
-    (run,) = summary["methods"][0]["runs"]
+    run = _run_summary(summary, method)
+    coloured, other = ("s_p_envelope", "laser_field") if method == METHOD else (
+        "laser_field", "s_p_envelope")
+    assert page.evaluate("(n) => !!viewer.scene.getObjectByName(n)", coloured)
+    assert not page.evaluate("(n) => !!viewer.scene.getObjectByName(n)", other)
+    for s in CapState:  # each state's copy lies under the coloured object
+        assert page.evaluate("([n, c]) => { let o = viewer.scene.getObjectByName(n); "
+                             "for (; o; o = o.parent) if (o.name === c) return true; "
+                             "return false; }", [s.value, coloured]), s
     times, rate = frame_times(run["simulated_time_s"], DEFAULT_FPS)
     # The cap at each frame: the run's CSV held (the CSV rounds to 6 digits).
     caps = held(times, np.array([float(r["time"]) for r in rows]),
@@ -178,6 +221,7 @@ def test_the_envelope_colour_and_the_text_follow_the_speed_cap(page, replay_run)
         assert text.startswith(f"t = {t:6.2f} s   speed cap {caps[k]:.3f} m/s ({state.value})"), (
             t, text)
         checked.add(state)
-    # The quick run starts at full speed and reduces it for the worker.
+    # The quick run starts at full speed and reduces it for the worker (the scanner: to the most
+    # restrictive speed while its field is intruded).
     assert {CapState.CLEAR, CapState.REDUCED} <= checked
     assert page.problems() == []
