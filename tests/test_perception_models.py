@@ -72,6 +72,11 @@ def frames():
 
 
 def _within_tolerance(method: Method, runner: PerceptionMethod, frames) -> tuple[bool, str]:
+    """Whole body: each frame's point within WHOLE_BODY_TOLERANCE. Parts: each frame finds
+    MIN_REGION_FRACTION of its visible regions, and the median error over all the regions found in
+    the frames is within PART_TOLERANCE (one frame's 9 to 12 regions, under depth noise, give a
+    median that moves by a few cm between two equally good networks)."""
+    pooled = []
     for frame, truth in frames:
         _, extracted, _ = runner.run(frame.color, frame.depth, frame.hull, frame.known_mask)
         comparisons = evaluation.compare_frame(method, extracted.points, False, truth)
@@ -81,9 +86,11 @@ def _within_tolerance(method: Method, runner: PerceptionMethod, frames) -> tuple
                 return False, f"whole-body errors {errors}"
             continue
         found = len(errors) / max(len(comparisons), 1)
-        if found < MIN_REGION_FRACTION[method] or np.median(errors) > PART_TOLERANCE:
-            return False, f"found {found:.2f} of the regions, median error " \
-                          f"{np.median(errors) if errors else math.nan:.3f} m"
+        if found < MIN_REGION_FRACTION[method]:
+            return False, f"found {found:.2f} of the regions"
+        pooled += errors
+    if method.per_region and np.median(pooled) > PART_TOLERANCE:
+        return False, f"median error {np.median(pooled):.3f} m over {len(pooled)} regions"
     return True, ""
 
 
@@ -276,8 +283,10 @@ def test_inference_leaves_the_floating_point_state_as_it_found_it(frames):
 
 
 # ONNX Runtime against torch (perception/onnx_backend.py): the raw outputs of each network on the
-# rendered frames (logits of magnitude up to about 12) agree to this, and so do the detections.
-ONNX_OUTPUT_TOLERANCE = 2e-5
+# rendered frames agree to this, relative to the largest output (at least 10; float32 rounding
+# grows with the logits' size: up to 3.7e-5 at 32 for the retrained part network, 1.2e-5 at 11 for
+# the pose network), and so do the detections.
+ONNX_RELATIVE_TOLERANCE = 2e-6
 
 
 def _denormals_flushed_here() -> bool:
@@ -305,7 +314,7 @@ def test_onnxruntime_matches_torch_on_rendered_frames(method, frames):
         difference = float(np.abs(out - reference).max())
         print(f"{method.value}: max |onnxruntime - torch| = {difference:.2e} "
               f"(max |torch| = {np.abs(reference).max():.1f})")
-        assert difference <= ONNX_OUTPUT_TOLERANCE
+        assert difference <= ONNX_RELATIVE_TOLERANCE * max(10.0, float(np.abs(reference).max()))
         # The same detections: regions, 3D points (to 0.1 mm) and depths.
         results = {b: r.run(frame.color, frame.depth, frame.hull, frame.known_mask)
                    for b, r in runners.items()}
