@@ -197,6 +197,13 @@ def _unit_shape(kind: str):
     return {"box": Box(1.0, 1.0, 1.0), "cylinder": Cylinder(1.0, 1.0), "sphere": Sphere(1.0)}[kind]
 
 
+def _show_state(animation, frame: int, path: str, state: CapState) -> None:
+    """At `frame`, shows the copy `path/<state>` of an object drawn once per CapState (its colour)
+    and hides the others."""
+    for state_ in CapState:
+        animation.SetProperty(frame, f"{path}/{state_.value}", "visible", state_ == state)
+
+
 def _place(animation, frame: int, path: str, part: HullPart) -> None:
     animation.SetTransform(frame, path, part.X_WP)
     animation.SetProperty(frame, path, "scale", list(part.scale))
@@ -254,17 +261,14 @@ def write_replay(run: ScrewingRun, setup, path, *, fps: float = DEFAULT_FPS,
         for part in hull_parts(hull_type, value):
             _place(animation, k, f"{HULL_PATH}/{part.name}", part)
         frame = frames[k]
-        for state_ in CapState if draw_field else ():
-            animation.SetProperty(k, f"{FIELD_PATH}/{state_.value}", "visible",
-                                  frame.state == state_)
+        if draw_field:
+            _show_state(animation, k, FIELD_PATH, frame.state)
         if not draw_envelope:
             continue
         s_p = frame.s_p if math.isfinite(frame.s_p) else run.protective_distance
         for part in hull_parts(hull_type, value, s_p):
             _place(animation, k, f"{ENVELOPE_PATH}/{part.name}", part)
-            for state_ in CapState:
-                animation.SetProperty(k, f"{ENVELOPE_PATH}/{part.name}/{state_.value}",
-                                      "visible", frame.state == state_)
+            _show_state(animation, k, f"{ENVELOPE_PATH}/{part.name}", frame.state)
     scene.visualizer.StopRecording()
     scene.visualizer.PublishRecording()
     meshcat.SetCameraPose(_CAMERA_IN_WORLD, _TARGET_IN_WORLD)
