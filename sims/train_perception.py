@@ -53,6 +53,7 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
         max_train_frames: int | None = None, command: str | None = None,
         init_dir: str | Path | None = None, learning_rate: float = 3e-3,
         background_probability: float = 0.0, person_texture_probability: float = 0.0,
+        closeup_probability: float = 0.0, grey_probability: float = 0.0,
         checkpoint_dir: str | Path | None = None, checkpoint_every: float = 120.0,
         clock: str = "wall", progress=print) -> list[MethodResult]:
     data = Path(data)
@@ -90,6 +91,7 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
             crop_size=training.DENSE_CROP if method.spec.trains_on_windows else None,
             learning_rate=learning_rate, background_probability=background_probability,
             person_texture_probability=person_texture_probability,
+            closeup_probability=closeup_probability, grey_probability=grey_probability,
             checkpoint=(Path(checkpoint_dir) / f"{method.value}.ckpt"
                         if checkpoint_dir is not None else None),
             checkpoint_every=checkpoint_every, clock=clock)
@@ -118,6 +120,8 @@ def run(*, data: str | Path, out: str | Path | None = None, methods: list[Method
                          "threads": threads, "clock": clock,
                          "background_probability": background_probability,
                          "person_texture_probability": person_texture_probability,
+                         "closeup_probability": closeup_probability,
+                         "grey_probability": grey_probability,
                          "loss_log": trained.loss_log[::max(1, len(
                              trained.loss_log) // 40)]},
             "input_size": [int(width), int(height)],
@@ -198,6 +202,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--person_texture_probability", type=float, default=0.0,
                         help="share of frames whose person is modulated by a texture "
                              "(default: %(default)s)")
+    parser.add_argument("--closeup_probability", type=float, default=0.0,
+                        help="share of frames seen as a close-up of the person, who then fills "
+                             "the frame (default: %(default)s)")
+    parser.add_argument("--grey_probability", type=float, default=0.0,
+                        help="share of frames made grey (default: %(default)s)")
     parser.add_argument("--checkpoint_dir", default=None,
                         help="save each method's training state here every --checkpoint_every "
                              "s and resume from it when present (a budget across several runs)")
@@ -219,6 +228,8 @@ def main(argv: list[str] | None = None) -> int:
                   init_dir=args.init_dir, learning_rate=args.learning_rate,
                   background_probability=args.background_probability,
                   person_texture_probability=args.person_texture_probability,
+                  closeup_probability=args.closeup_probability,
+                  grey_probability=args.grey_probability,
                   checkpoint_dir=args.checkpoint_dir, checkpoint_every=args.checkpoint_every,
                   clock=args.clock,
                   **kwargs)

@@ -85,6 +85,48 @@ def test_randomise_follows_its_probabilities():
     changed = dr.randomise(rng, color, parts, background_probability=1.0, person_probability=1.0)
     assert np.any(changed[parts == 0] != color[parts == 0])
     assert np.any(changed[parts > 0] != color[parts > 0])
+    grey = dr.randomise(rng, color, parts, background_probability=0.0, person_probability=0.0,
+                        grey_probability=1.0)
+    assert np.all(grey[..., 0] == grey[..., 1]) and np.all(grey[..., 1] == grey[..., 2])
+    assert np.any(grey != color)
+
+
+def _closeup(seed, probability=1.0):
+    rng = np.random.default_rng(seed)
+    color, parts = _frame(rng)
+    k = len(KEYPOINT_NAMES)
+    uv = np.full((k, 2), np.nan)
+    visible = np.zeros(k, bool)
+    uv[0], visible[0] = (40.0, 12.0), True  # on the person, near its top
+    uv[1], visible[1] = (45.0, 48.0), True  # on the person, at its bottom
+    return parts, training.augment(rng, color, parts, uv, visible, closeup_probability=probability)
+
+
+def test_a_closeup_fills_the_frame_with_the_person_and_moves_the_keypoints_with_it():
+    h = 64  # `_frame`'s person is 40 of 64 rows tall, its top at row 10
+    for seed in range(8):
+        _, (color, parts, uv, visible) = _closeup(seed)
+        rows = np.nonzero(np.any(parts > 0, axis=1))[0]
+        # Magnified 0.9 to 2.2 frame heights (at least 1.44 times): the top near the frame's top,
+        # the person reaching the bottom (or 57 rows below the top, at the least magnification).
+        assert rows.min() <= 0.2 * (h - 1) + 1
+        assert rows.max() >= min(h - 1, rows.min() + 1.44 * 40 - 2)
+        # The person's pixels moved with the mask (bilinear colours blend at the outline only).
+        assert np.mean(np.all(color[parts > 0] == (200, 40, 40), axis=1)) > 0.9
+        # The top keypoint stays on the person; the bottom one is on it or out of the frame.
+        assert visible[0]
+        x, y = np.round(uv[0]).astype(int)
+        assert parts[y, x] > 0
+        if visible[1]:
+            x, y = np.round(uv[1]).astype(int)
+            assert parts[y, x] > 0
+    # Without close-ups the frame keeps the old random scale (0.75 to 1.3): never this large.
+    heights = [np.ptp(np.nonzero(_closeup(seed, 0.0)[1][1])[0]) + 1 for seed in range(8)]
+    assert max(heights) <= 1.3 * 40 + 2
+
+
+def test_a_frame_without_a_person_has_no_closeup():
+    assert dr.closeup_view(np.random.default_rng(0), np.zeros((20, 30), np.uint8)) is None
 
 
 def _config(tmp_path, **overrides) -> training.TrainConfig:

@@ -8,7 +8,14 @@ networks learn the person's shape rather than the renderer's flat shading, a tra
   alike, so the network cannot learn "whatever is not flat is the person") replaced by a
   procedural texture;
 - `modulate_person`: the person's pixels multiplied by a smooth texture of gains (printed cloth,
-  folds, uneven light), keeping their outline.
+  folds, uneven light), keeping their outline;
+- `grey`: the colours replaced by their grey level (a monochrome camera, a grey photograph);
+
+and may be seen as a close-up (`closeup_view`): the camera's frames show the whole person at 1 to
+6 m, about 100 of 240 pixels tall, while a photograph of a person, or a camera next to the
+worker, shows the head and upper body filling the frame. A close-up magnifies the frame so that
+the person is 0.9 to 2.2 frame heights tall (at most 4 times: a render enlarged further is only
+blur), with the top of the person near the top of the frame.
 
 The textures (`procedural_texture`) are a pure function of the generator: smooth colour noise at a
 random scale, stripes at a random angle and period, a checkerboard, each with random colours, or a
@@ -105,11 +112,40 @@ def modulate_person(rng: np.random.Generator, color: np.ndarray, parts: np.ndarr
     return np.where(person, modulated, color)
 
 
+def grey(color: np.ndarray) -> np.ndarray:
+    """`color` (H x W x 3 RGB uint8) as its grey level in all three channels."""
+    return np.repeat(cv2.cvtColor(color, cv2.COLOR_RGB2GRAY)[..., None], 3, axis=2)
+
+
 def randomise(rng: np.random.Generator, color: np.ndarray, parts: np.ndarray, *,
-              background_probability: float, person_probability: float) -> np.ndarray:
-    """`color` with the background replaced and the person modulated, each with its probability."""
+              background_probability: float, person_probability: float,
+              grey_probability: float = 0.0) -> np.ndarray:
+    """`color` with the background replaced, the person modulated and the colours made grey, each
+    with its probability (no random draw for a probability of 0)."""
     if rng.random() < background_probability:
         color = replace_background(rng, color, parts)
     if rng.random() < person_probability:
         color = modulate_person(rng, color, parts)
+    if grey_probability > 0 and rng.random() < grey_probability:
+        color = grey(color)
     return color
+
+
+CLOSEUP_HEIGHT = (0.9, 2.2)  # the person's height after a close-up, in frame heights
+CLOSEUP_MAX_SCALE = 4.0
+CLOSEUP_TOP = (0.0, 0.2)  # where the top of the person goes, in frame heights from the top
+
+
+def closeup_view(rng: np.random.Generator, parts: np.ndarray):
+    """A close-up of the person in `parts` (label > 0): (s, (x, y), (x', y')), the magnification
+    and a point of the person (the middle of its top edge) with where it goes in the frame, or
+    None without a person. The caller builds the affine map x' + s (x - x0) (and flips it)."""
+    ys, xs = np.nonzero(parts)
+    if len(ys) == 0:
+        return None
+    h, w = parts.shape
+    top, height = float(ys.min()), float(ys.max() + 1 - ys.min())
+    s = float(np.clip(rng.uniform(*CLOSEUP_HEIGHT) * h / height, 1.0, CLOSEUP_MAX_SCALE))
+    anchor = (0.5 * (xs.min() + xs.max()), top)
+    target = (rng.uniform(0.3, 0.7) * (w - 1), rng.uniform(*CLOSEUP_TOP) * (h - 1))
+    return s, anchor, target

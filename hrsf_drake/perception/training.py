@@ -12,8 +12,10 @@ costs 40 % of a frame. A run can start from earlier weights (`init`), recorded i
 The box detector trains on whole frames (its boxes need the whole person in view).
 
 Domain randomisation (`domain_randomisation`) replaces the background by a procedural texture in
-`TrainConfig.background_probability` of the frames and modulates the person's colours by one in
-`TrainConfig.person_texture_probability`.
+`TrainConfig.background_probability` of the frames, modulates the person's colours by one in
+`TrainConfig.person_texture_probability` and makes `TrainConfig.grey_probability` of them grey; in
+`TrainConfig.closeup_probability` of the frames the random scale and shift is a close-up of the
+person instead (`domain_randomisation.closeup_view`).
 
 AdamW with a linear warm-up and a cosine decay over the time budget (the schedule follows the
 training clock, wall or CPU time (`TrainConfig.clock`), so a run ends when its budget does). A run with `TrainConfig.checkpoint` saves its
@@ -76,6 +78,8 @@ class TrainConfig:
     log_every: int = 25
     background_probability: float = 0.0
     person_texture_probability: float = 0.0
+    closeup_probability: float = 0.0
+    grey_probability: float = 0.0
     # The training clock that the budget, the schedule and the checkpoint period count: "wall"
     # (seconds) or "cpu" (this process's CPU seconds, all threads: a budget of CPU-hours that
     # other work on the machine does not eat into).
@@ -91,7 +95,9 @@ class TrainConfig:
                 "weight_decay": float(self.weight_decay), "seed": self.seed,
                 "clock": self.clock, "augment": self.augment, "crop_size": list(self.crop_size or ()),
                 "background_probability": float(self.background_probability),
-                "person_texture_probability": float(self.person_texture_probability)}
+                "person_texture_probability": float(self.person_texture_probability),
+                "closeup_probability": float(self.closeup_probability),
+                "grey_probability": float(self.grey_probability)}
 
 
 @dataclasses.dataclass
@@ -113,16 +119,25 @@ class Frames:
 
 
 def augment(rng: np.random.Generator, color: np.ndarray, parts: np.ndarray, kp_uv: np.ndarray,
-            kp_visible: np.ndarray):
-    """A randomly transformed copy (see the module docstring) of one frame."""
+            kp_visible: np.ndarray, closeup_probability: float = 0.0):
+    """A randomly transformed copy (see the module docstring) of one frame; with
+    `closeup_probability` a close-up of the person (`domain_randomisation.closeup_view`) instead
+    of the random scale and shift (no random draw for a probability of 0)."""
     h, w = parts.shape
-    s = rng.uniform(0.75, 1.3)
+    view = (domain_randomisation.closeup_view(rng, parts)
+            if closeup_probability > 0 and rng.random() < closeup_probability else None)
+    if view is None:
+        s = rng.uniform(0.75, 1.3)
+    else:
+        s, (cx, cy), (px, py) = view
     flip = rng.random() < 0.5
     a = -s if flip else s
-    cx, cy = (w - 1) / 2, (h - 1) / 2
-    tx, ty = rng.uniform(-0.15, 0.15) * w, rng.uniform(-0.15, 0.15) * h
-    # x' = a (x - cx) + cx + tx, y' = s (y - cy) + cy + ty (pixel centres).
-    M = np.array([[a, 0, cx - a * cx + tx], [0, s, cy - s * cy + ty]])
+    if view is None:
+        cx, cy = (w - 1) / 2, (h - 1) / 2
+        px = cx + rng.uniform(-0.15, 0.15) * w
+        py = cy + rng.uniform(-0.15, 0.15) * h
+    # x' = a (x - cx) + px, y' = s (y - cy) + py (pixel centres).
+    M = np.array([[a, 0, px - a * cx], [0, s, py - s * cy]])
     border = tuple(int(v) for v in rng.integers(0, 256, 3))
     color = cv2.warpAffine(color, M, (w, h), flags=cv2.INTER_LINEAR,
                            borderMode=cv2.BORDER_CONSTANT, borderValue=border)
@@ -190,17 +205,18 @@ def crop(rng: np.random.Generator, color: np.ndarray, parts: np.ndarray, uv: np.
 def make_batch(method: Method, frames: Frames, indices: np.ndarray, rng: np.random.Generator,
                do_augment: bool, generator: torch.Generator | None = None,
                crop_size: tuple[int, int] | None = None, background_probability: float = 0.0,
-               person_texture_probability: float = 0.0) -> dict:
+               person_texture_probability: float = 0.0, closeup_probability: float = 0.0,
+               grey_probability: float = 0.0) -> dict:
     colors, parts_list, uvs, viss, boxes = [], [], [], [], []
     for i in indices:
         color, parts = frames.color[i], frames.parts[i]
         uv = frames.kp_uv[i].astype(float)
         vis = frames.kp_visible[i].copy()
         if do_augment:
-            color, parts, uv, vis = augment(rng, color, parts, uv, vis)
+            color, parts, uv, vis = augment(rng, color, parts, uv, vis, closeup_probability)
             color = domain_randomisation.randomise(
                 rng, color, parts, background_probability=background_probability,
-                person_probability=person_texture_probability)
+                person_probability=person_texture_probability, grey_probability=grey_probability)
         if crop_size is not None:
             color, parts, uv, vis = crop(rng, color, parts, uv, vis, crop_size)
         colors.append(color)
@@ -270,7 +286,8 @@ def _train(config: TrainConfig, frames: Frames, *, net: networks.PerceptionNet |
         indices = rng.integers(0, len(frames), config.batch_size)
         batch = make_batch(config.method, frames, indices, rng, config.augment, generator,
                            config.crop_size, config.background_probability,
-                           config.person_texture_probability)
+                           config.person_texture_probability, config.closeup_probability,
+                           config.grey_probability)
         out = net(batch["x"])
         loss = method_loss(config.method, out, batch, class_weights)
         optimizer.zero_grad(set_to_none=True)
