@@ -79,3 +79,19 @@ def test_the_study_compares_every_method_with_the_references(tmp_path):
     text = (tmp_path / "sim_to_real.md").read_text()
     assert "scikit-image " in text and "matplotlib " in text
     assert text.count("\n| ") == 2 + len(methods) + len(rows)  # two headers, then the rows
+
+
+def test_the_committed_box_detector_finds_the_astronaut_where_the_reference_does():
+    """The close-up fine-tune's gain, kept: the committed body recognition's box on the astronaut
+    overlaps the box of the real-world reference's mask by IoU 0.67 (README, sim-to-real table);
+    the weights before it scored 0.05 (a small box on the flag)."""
+    from hrsf_drake.perception.detect import PhotoDetector
+
+    photo = next(p for p in package_photos.PERSON_PHOTOS if p.name == "astronaut").load()
+    reference = PhotoDetector(Method.REALWORLD_BODY_SEGMENTATION, threads=2)(photo)
+    assert reference.summary["person_found"]
+    detector = PhotoDetector(Method.BODY_RECOGNITION, threads=2)
+    found = detector(photo)
+    scores = agreement(found.summary, found.person_mask, found.keypoints,
+                       detector.keypoint_threshold, Reference(reference.person_mask, None, 0.5))
+    assert found.summary["person_found"] and scores["box_iou"] >= 0.5
