@@ -126,7 +126,13 @@ def test_a_closeup_fills_the_frame_with_the_person_and_moves_the_keypoints_with_
 
 
 def test_a_frame_without_a_person_has_no_closeup():
-    assert dr.closeup_view(np.random.default_rng(0), np.zeros((20, 30), np.uint8)) is None
+    assert dr.closeup_view(np.random.default_rng(0), None, (20, 30)) is None
+    color, parts = np.full((20, 30, 3), 90, np.uint8), np.zeros((20, 30), np.uint8)
+    k = len(KEYPOINT_NAMES)
+    out, out_parts, _, visible = training.augment(
+        np.random.default_rng(0), color, parts, np.zeros((k, 2)), np.zeros(k, bool),
+        closeup_probability=1.0)
+    assert out.shape == color.shape and not out_parts.any() and not visible.any()
 
 
 def _config(tmp_path, **overrides) -> training.TrainConfig:

@@ -114,7 +114,7 @@ def modulate_person(rng: np.random.Generator, color: np.ndarray, parts: np.ndarr
 
 def grey(color: np.ndarray) -> np.ndarray:
     """`color` (H x W x 3 RGB uint8) as its grey level in all three channels."""
-    return np.repeat(cv2.cvtColor(color, cv2.COLOR_RGB2GRAY)[..., None], 3, axis=2)
+    return as_rgb(cv2.cvtColor(color, cv2.COLOR_RGB2GRAY))
 
 
 def randomise(rng: np.random.Generator, color: np.ndarray, parts: np.ndarray, *,
@@ -136,16 +136,17 @@ CLOSEUP_MAX_SCALE = 4.0
 CLOSEUP_TOP = (0.0, 0.2)  # where the top of the person goes, in frame heights from the top
 
 
-def closeup_view(rng: np.random.Generator, parts: np.ndarray):
-    """A close-up of the person in `parts` (label > 0): (s, (x, y), (x', y')), the magnification
-    and a point of the person (the middle of its top edge) with where it goes in the frame, or
-    None without a person. The caller builds the affine map x' + s (x - x0) (and flips it)."""
-    ys, xs = np.nonzero(parts)
-    if len(ys) == 0:
+def closeup_view(rng: np.random.Generator, box, shape: tuple[int, int]):
+    """A close-up of the person whose box (x0, y0, x1, y1, edges included, as
+    `ground_truth.box_from_mask` gives it) is in a frame of `shape` (h, w): (s, (x, y), (x', y')),
+    the magnification and a point of the person (the middle of its top edge) with where it goes in
+    the frame, or None without a person (box None). The caller builds the affine map
+    x' + s (x - x0) (and flips it)."""
+    if box is None:
         return None
-    h, w = parts.shape
-    top, height = float(ys.min()), float(ys.max() + 1 - ys.min())
-    s = float(np.clip(rng.uniform(*CLOSEUP_HEIGHT) * h / height, 1.0, CLOSEUP_MAX_SCALE))
-    anchor = (0.5 * (xs.min() + xs.max()), top)
+    h, w = shape
+    x0, top, x1, bottom = (float(v) for v in box)
+    s = float(np.clip(rng.uniform(*CLOSEUP_HEIGHT) * h / (bottom + 1 - top), 1.0,
+                      CLOSEUP_MAX_SCALE))
     target = (rng.uniform(0.3, 0.7) * (w - 1), rng.uniform(*CLOSEUP_TOP) * (h - 1))
-    return s, anchor, target
+    return s, (0.5 * (x0 + x1), top), target

@@ -124,8 +124,9 @@ def augment(rng: np.random.Generator, color: np.ndarray, parts: np.ndarray, kp_u
     `closeup_probability` a close-up of the person (`domain_randomisation.closeup_view`) instead
     of the random scale and shift (no random draw for a probability of 0)."""
     h, w = parts.shape
-    view = (domain_randomisation.closeup_view(rng, parts)
+    view = (domain_randomisation.closeup_view(rng, box_from_mask(parts > 0), parts.shape)
             if closeup_probability > 0 and rng.random() < closeup_probability else None)
+    # The random scale, the flip, then the shift: the order of the draws of runs before close-ups.
     if view is None:
         s = rng.uniform(0.75, 1.3)
     else:
