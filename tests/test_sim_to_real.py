@@ -58,7 +58,7 @@ def test_agreement_against_the_reference():
 
 
 def test_the_study_compares_every_method_with_the_references(tmp_path):
-    methods = [Method.BODY_SEGMENTATION, Method.POSE_ESTIMATION,
+    methods = [Method.BODY_RECOGNITION, Method.BODY_SEGMENTATION, Method.POSE_ESTIMATION,
                Method.REALWORLD_BODY_SEGMENTATION, Method.REALWORLD_POSE_ESTIMATION]
     result = load_sim("sim_to_real").run(methods=methods, out=tmp_path)
     rows = result["rows"]
@@ -76,22 +76,13 @@ def test_the_study_compares_every_method_with_the_references(tmp_path):
         if r["method"] == "realworld_pose_estimation" and r["person_found"]:
             assert r["pck"] == 1.0
     assert any(r["person_found"] for r in rows if r["method"].startswith("realworld"))
+    # The close-up fine-tune's gain, kept: the committed body recognition's box on the astronaut
+    # overlaps the box of the reference's mask by IoU 0.67 (README, sim-to-real table); the
+    # weights before it scored 0.05 (a small box on the flag).
+    astronaut = next(r for r in rows
+                     if r["method"] == "body_recognition" and r["photo"] == "astronaut")
+    assert astronaut["person_found"] and astronaut["box_iou"] >= 0.5
     text = (tmp_path / "sim_to_real.md").read_text()
     assert "scikit-image " in text and "matplotlib " in text
     assert text.count("\n| ") == 2 + len(methods) + len(rows)  # two headers, then the rows
 
-
-def test_the_committed_box_detector_finds_the_astronaut_where_the_reference_does():
-    """The close-up fine-tune's gain, kept: the committed body recognition's box on the astronaut
-    overlaps the box of the real-world reference's mask by IoU 0.67 (README, sim-to-real table);
-    the weights before it scored 0.05 (a small box on the flag)."""
-    from hrsf_drake.perception.detect import PhotoDetector
-
-    photo = next(p for p in package_photos.PERSON_PHOTOS if p.name == "astronaut").load()
-    reference = PhotoDetector(Method.REALWORLD_BODY_SEGMENTATION, threads=2)(photo)
-    assert reference.summary["person_found"]
-    detector = PhotoDetector(Method.BODY_RECOGNITION, threads=2)
-    found = detector(photo)
-    scores = agreement(found.summary, found.person_mask, found.keypoints,
-                       detector.keypoint_threshold, Reference(reference.person_mask, None, 0.5))
-    assert found.summary["person_found"] and scores["box_iou"] >= 0.5
